@@ -1,0 +1,368 @@
+//! A small semidefinite-programming layer over clarabel: affine symmetric-matrix expressions
+//! in a vector of decision variables, `G(x) ⪰ 0` blocks, linear objective, and a solve that
+//! reports clarabel's status, iterations, residuals and time without interpreting them.
+//!
+//! Clarabel's form is `min cᵀx  s.t.  A x + s = b, s ∈ K`. A block `G(x) = G₀ + Σ x_v G_v ⪰ 0`
+//! becomes rows of the PSD-triangle cone: `s = svec(G(x))`, so `A = −[svec G_v]` and
+//! `b = svec G₀`, where `svec` stacks the upper triangle column by column with the
+//! off-diagonal entries scaled by √2 (clarabel's `PSDTriangleConeT` convention).
+//!
+//! Whether a returned point is any good is not decided here: callers check it (see
+//! `lmi.rs`), because near the edge of feasibility the solver reports success on points that
+//! do not certify anything.
+
+use clarabel::algebra::CscMatrix;
+use clarabel::solver::{
+    DefaultSettingsBuilder, DefaultSolver, IPSolver, SolverStatus, SupportedConeT,
+};
+use nalgebra::DMatrix;
+use serde::{Deserialize, Serialize};
+
+use crate::error::CoreError;
+
+/// Name and version of the solver, reported with every result that used it.
+pub const SOLVER_NAME: &str = "clarabel";
+/// The clarabel version this crate is built against (checked by a test against Cargo.lock).
+pub const SOLVER_VERSION: &str = "0.11.1";
+
+/// An affine map x ↦ G(x) = G₀ + Σ_v x_v G_v into symmetric d × d matrices, stored by the
+/// sparse svec columns of each G_v.
+#[derive(Clone, Debug)]
+pub struct AffineSymMap {
+    dim: usize,
+    constant: Vec<f64>,
+    /// `columns[v]` = non-zero (svec row, value) of svec(G_v).
+    columns: Vec<Vec<(usize, f64)>>,
+}
+
+/// Index of entry (i, j), i ≤ j, in the svec of a symmetric matrix.
+fn svec_index(i: usize, j: usize) -> usize {
+    j * (j + 1) / 2 + i
+}
+
+/// svec of a symmetric matrix (reads the upper triangle).
+fn svec(m: &DMatrix<f64>) -> Vec<f64> {
+    let d = m.nrows();
+    let mut out = vec![0.0; d * (d + 1) / 2];
+    for j in 0..d {
+        for i in 0..=j {
+            let scale = if i == j {
+                1.0
+            } else {
+                std::f64::consts::SQRT_2
+            };
+            out[svec_index(i, j)] = scale * m[(i, j)];
+        }
+    }
+    out
+}
+
+impl AffineSymMap {
+    /// Builds the map from its linear part, given as a function evaluated at the unit vectors
+    /// (the function must be linear: `linear(0) = 0`), and a constant matrix.
+    ///
+    /// Evaluating at unit vectors keeps a single definition of each matrix inequality: the
+    /// same function that builds the solver's rows evaluates the returned point for the check.
+    pub fn from_linear(
+        dim: usize,
+        n_vars: usize,
+        constant: &DMatrix<f64>,
+        linear: impl Fn(&[f64]) -> DMatrix<f64>,
+    ) -> Self {
+        let mut e = vec![0.0; n_vars];
+        let columns = (0..n_vars)
+            .map(|v| {
+                e[v] = 1.0;
+                let g = linear(&e);
+                e[v] = 0.0;
+                sparse(&svec(&g))
+            })
+            .collect();
+        Self {
+            dim,
+            constant: svec(constant),
+            columns,
+        }
+    }
+
+    pub fn dim(&self) -> usize {
+        self.dim
+    }
+
+    /// The same linear part with constant `c` (replacing the current one).
+    pub fn with_constant(mut self, c: &DMatrix<f64>) -> Self {
+        self.constant = svec(c);
+        self
+    }
+
+    pub fn n_vars(&self) -> usize {
+        self.columns.len()
+    }
+
+    /// Σ_k w_k · map_k, all maps of the same shape: reuses the evaluated columns when a
+    /// parameter (γ, λ) multiplies one part of an inequality.
+    pub fn combination(terms: &[(f64, &AffineSymMap)]) -> Self {
+        let Some((_, first)) = terms.first() else {
+            return Self {
+                dim: 0,
+                constant: Vec::new(),
+                columns: Vec::new(),
+            };
+        };
+        let (dim, n_vars, len) = (first.dim, first.n_vars(), first.constant.len());
+        let mut constant = vec![0.0; len];
+        let mut dense = vec![0.0; len];
+        let mut columns = Vec::with_capacity(n_vars);
+        for v in 0..n_vars {
+            dense.iter_mut().for_each(|x| *x = 0.0);
+            for (w, map) in terms {
+                for &(r, val) in &map.columns[v] {
+                    dense[r] += w * val;
+                }
+            }
+            columns.push(sparse(&dense));
+        }
+        for (w, map) in terms {
+            for (c, m) in constant.iter_mut().zip(&map.constant) {
+                *c += w * m;
+            }
+        }
+        Self {
+            dim,
+            constant,
+            columns,
+        }
+    }
+
+    /// G(x) as a dense symmetric matrix.
+    pub fn evaluate(&self, x: &[f64]) -> DMatrix<f64> {
+        let mut s = self.constant.clone();
+        for (col, &xv) in self.columns.iter().zip(x) {
+            for &(r, val) in col {
+                s[r] += xv * val;
+            }
+        }
+        let d = self.dim;
+        DMatrix::from_fn(d, d, |i, j| {
+            let (a, b) = if i <= j { (i, j) } else { (j, i) };
+            let scale = if a == b {
+                1.0
+            } else {
+                std::f64::consts::FRAC_1_SQRT_2
+            };
+            scale * s[svec_index(a, b)]
+        })
+    }
+}
+
+fn sparse(dense: &[f64]) -> Vec<(usize, f64)> {
+    dense
+        .iter()
+        .enumerate()
+        .filter(|(_, v)| **v != 0.0)
+        .map(|(r, v)| (r, *v))
+        .collect()
+}
+
+/// A linear row `aᵀx` with a right-hand side.
+#[derive(Clone, Debug)]
+struct LinearRow {
+    coeffs: Vec<(usize, f64)>,
+    rhs: f64,
+}
+
+/// min cᵀx subject to equalities, inequalities `aᵀx ≤ r`, and PSD blocks `G(x) ⪰ 0`.
+#[derive(Clone, Debug, Default)]
+pub struct SdpProblem {
+    n_vars: usize,
+    objective: Vec<f64>,
+    equalities: Vec<LinearRow>,
+    inequalities: Vec<LinearRow>,
+    blocks: Vec<AffineSymMap>,
+}
+
+/// What clarabel returned, verbatim.
+#[derive(Clone, Debug, Serialize, Deserialize, PartialEq)]
+pub struct SolverReport {
+    pub solver: String,
+    pub solver_version: String,
+    /// clarabel's `SolverStatus`, e.g. `Solved`, `AlmostSolved`, `PrimalInfeasible`.
+    pub status: String,
+    pub iterations: u32,
+    pub primal_residual: f64,
+    pub dual_residual: f64,
+    pub objective: f64,
+    /// clarabel's own timer (seconds).
+    pub solve_time: f64,
+}
+
+impl SolverReport {
+    /// The solver claims a solution (at full or reduced accuracy). Not a certificate.
+    pub fn claims_solution(&self) -> bool {
+        self.status == "Solved" || self.status == "AlmostSolved"
+    }
+
+    /// The solver claims a certificate of primal infeasibility.
+    pub fn claims_infeasible(&self) -> bool {
+        self.status == "PrimalInfeasible" || self.status == "AlmostPrimalInfeasible"
+    }
+}
+
+/// A returned point with the solver's report.
+#[derive(Clone, Debug)]
+pub struct SdpSolution {
+    pub x: Vec<f64>,
+    pub report: SolverReport,
+}
+
+impl SdpProblem {
+    pub fn new(n_vars: usize) -> Self {
+        Self {
+            n_vars,
+            objective: vec![0.0; n_vars],
+            ..Self::default()
+        }
+    }
+
+    pub fn n_vars(&self) -> usize {
+        self.n_vars
+    }
+
+    pub fn set_objective(&mut self, c: Vec<f64>) {
+        debug_assert_eq!(c.len(), self.n_vars);
+        self.objective = c;
+    }
+
+    /// aᵀx = rhs.
+    pub fn add_equality(&mut self, coeffs: Vec<(usize, f64)>, rhs: f64) {
+        self.equalities.push(LinearRow { coeffs, rhs });
+    }
+
+    /// aᵀx ≤ rhs.
+    pub fn add_inequality(&mut self, coeffs: Vec<(usize, f64)>, rhs: f64) {
+        self.inequalities.push(LinearRow { coeffs, rhs });
+    }
+
+    /// G(x) ⪰ 0.
+    pub fn add_psd(&mut self, block: AffineSymMap) {
+        debug_assert_eq!(block.n_vars(), self.n_vars);
+        self.blocks.push(block);
+    }
+
+    /// Solves with clarabel's default tolerances (1e-8), silently.
+    pub fn solve(&self) -> Result<SdpSolution, CoreError> {
+        let n = self.n_vars;
+        // Rows in cone order: zero cone, nonnegative cone, then one PSD triangle per block.
+        let mut cols: Vec<Vec<(usize, f64)>> = vec![Vec::new(); n];
+        let mut b = Vec::new();
+        let mut cones = Vec::new();
+        let push_rows =
+            |rows: &[LinearRow], b: &mut Vec<f64>, cols: &mut Vec<Vec<(usize, f64)>>| {
+                for row in rows {
+                    let r = b.len();
+                    for &(v, a) in &row.coeffs {
+                        cols[v].push((r, a));
+                    }
+                    b.push(row.rhs);
+                }
+            };
+        if !self.equalities.is_empty() {
+            push_rows(&self.equalities, &mut b, &mut cols);
+            cones.push(SupportedConeT::ZeroConeT(self.equalities.len()));
+        }
+        if !self.inequalities.is_empty() {
+            push_rows(&self.inequalities, &mut b, &mut cols);
+            cones.push(SupportedConeT::NonnegativeConeT(self.inequalities.len()));
+        }
+        for block in &self.blocks {
+            let offset = b.len();
+            for (v, col) in block.columns.iter().enumerate() {
+                for &(r, val) in col {
+                    cols[v].push((offset + r, -val));
+                }
+            }
+            b.extend_from_slice(&block.constant);
+            cones.push(SupportedConeT::PSDTriangleConeT(block.dim));
+        }
+        let m = b.len();
+        let mut colptr = Vec::with_capacity(n + 1);
+        let mut rowval = Vec::new();
+        let mut nzval = Vec::new();
+        colptr.push(0);
+        for mut col in cols {
+            col.sort_by_key(|&(r, _)| r);
+            // Merge duplicates (an equality and a block never share a row, but be safe).
+            let mut last: Option<usize> = None;
+            for (r, v) in col {
+                if last == Some(r) {
+                    if let Some(z) = nzval.last_mut() {
+                        *z += v;
+                    }
+                } else {
+                    rowval.push(r);
+                    nzval.push(v);
+                    last = Some(r);
+                }
+            }
+            colptr.push(rowval.len());
+        }
+        let a = CscMatrix::new(m, n, colptr, rowval, nzval);
+        let p = CscMatrix::zeros((n, n));
+        let settings = DefaultSettingsBuilder::default()
+            .verbose(false)
+            .build()
+            .map_err(|e| CoreError::Solver(format!("settings: {e}")))?;
+        let mut solver = DefaultSolver::new(&p, &self.objective, &a, &b, &cones, settings)
+            .map_err(|e| CoreError::Solver(format!("problem setup: {e:?}")))?;
+        solver.solve();
+        let sol = &solver.solution;
+        let report = SolverReport {
+            solver: SOLVER_NAME.to_string(),
+            solver_version: SOLVER_VERSION.to_string(),
+            status: status_name(sol.status),
+            iterations: sol.iterations,
+            primal_residual: sol.r_prim,
+            dual_residual: sol.r_dual,
+            objective: sol.obj_val,
+            solve_time: sol.solve_time,
+        };
+        Ok(SdpSolution {
+            x: sol.x.clone(),
+            report,
+        })
+    }
+}
+
+fn status_name(s: SolverStatus) -> String {
+    format!("{s:?}")
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn svec_round_trips_through_evaluate() {
+        let m = DMatrix::from_row_slice(3, 3, &[1.0, 2.0, 3.0, 2.0, 5.0, 6.0, 3.0, 6.0, 9.0]);
+        let map = AffineSymMap::from_linear(3, 1, &m, |x| DMatrix::identity(3, 3) * x[0]);
+        let at = map.evaluate(&[2.0]);
+        assert!((at - (m + DMatrix::identity(3, 3) * 2.0)).amax() < 1e-15);
+    }
+
+    #[test]
+    fn clarabel_minimizes_trace_over_a_psd_block() {
+        // min x0 + x2 s.t. [[x0, x1], [x1, x2]] ⪰ 0, x1 = 1  →  x0 = x2 = 1.
+        let mut p = SdpProblem::new(3);
+        p.set_objective(vec![1.0, 0.0, 1.0]);
+        p.add_equality(vec![(1, 1.0)], 1.0);
+        p.add_psd(AffineSymMap::from_linear(
+            2,
+            3,
+            &DMatrix::zeros(2, 2),
+            |x| DMatrix::from_row_slice(2, 2, &[x[0], x[1], x[1], x[2]]),
+        ));
+        let sol = p.solve().expect("solver runs");
+        assert_eq!(sol.report.status, "Solved");
+        assert!((sol.x[0] - 1.0).abs() < 1e-6 && (sol.x[2] - 1.0).abs() < 1e-6);
+    }
+}

@@ -1,0 +1,137 @@
+//! The SDP path (clarabel over the project's pure-Rust BLAS/LAPACK) gives the same answer
+//! natively and in wasm32: this file runs as a normal test and, under
+//! `wasm-bindgen-test-runner` (node), as a wasm test.
+
+use nalgebra::DMatrix;
+use sporadic_core::linalg::{spectral_abscissa, symmetric_eigenvalues};
+use sporadic_core::lmi::lyapunov_decay_certificate;
+
+#[cfg(target_arch = "wasm32")]
+use wasm_bindgen_test::wasm_bindgen_test as test;
+
+/// A non-normal Hurwitz 8 × 8 matrix with decay exactly 0.5: block upper triangular with
+/// eigenvalues −0.5 ± 2i, −1.5 ± 0.5i, −0.8, −1, −2, −3.
+fn hurwitz_8x8() -> DMatrix<f64> {
+    let mut a = DMatrix::zeros(8, 8);
+    for (k, (re, im)) in [(-0.5, 2.0), (-1.5, 0.5)].into_iter().enumerate() {
+        let i = 2 * k;
+        a[(i, i)] = re;
+        a[(i + 1, i + 1)] = re;
+        a[(i, i + 1)] = im;
+        a[(i + 1, i)] = -im;
+    }
+    for (i, d) in [(4, -0.8), (5, -1.0), (6, -2.0), (7, -3.0)] {
+        a[(i, i)] = d;
+    }
+    for j in 0..8 {
+        for i in 0..j {
+            if a[(i, j)] == 0.0 {
+                a[(i, j)] = 0.3 * ((i + 2 * j) % 5) as f64 - 0.6;
+            }
+        }
+    }
+    a
+}
+
+fn log(msg: String) {
+    #[cfg(target_arch = "wasm32")]
+    wasm_bindgen_test::console_log!("{msg}");
+    #[cfg(not(target_arch = "wasm32"))]
+    println!("{msg}");
+}
+
+#[test]
+fn lyapunov_lmi_feasible_below_decay_rate_and_infeasible_above_it() {
+    let a = hurwitz_8x8();
+    let decay = -spectral_abscissa(&a).expect("eigenvalues");
+    assert!((decay - 0.5).abs() < 1e-9, "test matrix has decay {decay}");
+
+    let below = lyapunov_decay_certificate(&a, 0.45, 1e-6).expect("solver runs");
+    assert!(below.certified, "{below:?}");
+    // Independent re-check of the returned P: AᵀP + PA + 2βP ⪯ 0 and P ⪰ I by eigenvalues.
+    let p = DMatrix::from_fn(8, 8, |i, j| below.p.as_ref().expect("a point")[i][j]);
+    let lmi = a.transpose() * &p + &p * &a + &p * 0.9;
+    assert!(*symmetric_eigenvalues(&lmi).expect("eig").last().expect("8") < 0.0);
+    assert!(symmetric_eigenvalues(&p).expect("eig")[0] >= 1.0 - 1e-6);
+    log(format!(
+        "lyapunov LMI at beta = 0.45: status {} in {} iterations, clarabel time {:.3} ms, max eig {:.3e}",
+        below.solver.status,
+        below.solver.iterations,
+        below.solver.solve_time * 1e3,
+        below.lmi_max_eigenvalue.unwrap_or(f64::NAN)
+    ));
+
+    let above = lyapunov_decay_certificate(&a, 0.55, 1e-6).expect("solver runs");
+    assert!(!above.certified, "{above:?}");
+    assert!(
+        above.solver.claims_infeasible(),
+        "status {}",
+        above.solver.status
+    );
+}
+
+const EXAMPLE1: &str = include_str!("../../../assets/presets/example1.json");
+/// Q, W of Example 1 at (λ, γ) = (2, 0.1) as computed natively; regenerate with
+/// `SPORADIC_UPDATE_GOLDEN=1 cargo test -p sporadic-core --test solver_on_every_target`.
+const GOLDEN: &str = include_str!("fixtures/example1_synthesis.json");
+
+fn relative_difference(a: &[f64], b: &[f64]) -> f64 {
+    let scale = b.iter().map(|x| x.abs()).fold(0.0, f64::max);
+    a.iter()
+        .zip(b)
+        .map(|(x, y)| (x - y).abs())
+        .fold(0.0, f64::max)
+        / scale
+}
+
+#[test]
+fn example1_synthesis_gives_the_same_q_w_on_every_target() {
+    use sporadic_core::scenario::Scenario;
+    let (_, model) = Scenario::from_json(EXAMPLE1).expect("preset");
+    let design = sporadic_core::design::design(&model).expect("design");
+    let r = sporadic_core::synthesis::synthesize(&design, 2.0, 0.1, model.margin).expect("runs");
+    assert!(r.feasible && r.verified);
+    let flat = |rows: &Option<Vec<Vec<f64>>>| -> Vec<f64> {
+        rows.as_ref()
+            .expect("matrix")
+            .iter()
+            .flatten()
+            .copied()
+            .collect()
+    };
+    let (q, w) = (flat(&r.q), flat(&r.w));
+    log(format!(
+        "example 1 synthesis: {} in {} iterations, clarabel time {:.3} ms, W = {:.6}",
+        r.solver.status,
+        r.solver.iterations,
+        r.solver.solve_time * 1e3,
+        w[0]
+    ));
+    #[cfg(not(target_arch = "wasm32"))]
+    if std::env::var_os("SPORADIC_UPDATE_GOLDEN").is_some() {
+        let text = serde_json::json!({ "Q": q, "W": w }).to_string();
+        let path = concat!(
+            env!("CARGO_MANIFEST_DIR"),
+            "/tests/fixtures/example1_synthesis.json"
+        );
+        std::fs::write(path, text + "\n").expect("write golden");
+        return;
+    }
+    let golden: serde_json::Value = serde_json::from_str(GOLDEN).expect("golden parses");
+    let get = |k: &str| -> Vec<f64> {
+        golden[k]
+            .as_array()
+            .expect("array")
+            .iter()
+            .map(|v| v.as_f64().expect("number"))
+            .collect()
+    };
+    let (dq, dw) = (
+        relative_difference(&q, &get("Q")),
+        relative_difference(&w, &get("W")),
+    );
+    log(format!(
+        "relative difference to the native golden values: Q {dq:.2e}, W {dw:.2e}"
+    ));
+    assert!(dq <= 1e-8 && dw <= 1e-8, "Q differs by {dq:e}, W by {dw:e}");
+}

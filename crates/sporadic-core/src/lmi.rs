@@ -1,0 +1,448 @@
+//! Linear matrix inequalities solved with clarabel (through `sdp.rs`) and checked afterwards
+//! by eigenvalues of the returned point, never taken on the solver's word.
+
+use nalgebra::DMatrix;
+use serde::{Deserialize, Serialize};
+
+use crate::error::{CoreError, Result};
+use crate::linalg::symmetric_eigenvalues;
+use crate::sdp::{AffineSymMap, SdpProblem, SolverReport};
+
+/// Number of free entries of a symmetric n × n matrix.
+pub fn sym_len(n: usize) -> usize {
+    n * (n + 1) / 2
+}
+
+/// The symmetric matrix whose upper triangle (column by column) is `x[offset..]`.
+pub fn sym_from_vars(x: &[f64], offset: usize, n: usize) -> DMatrix<f64> {
+    let mut m = DMatrix::zeros(n, n);
+    let mut k = offset;
+    for j in 0..n {
+        for i in 0..=j {
+            m[(i, j)] = x[k];
+            m[(j, i)] = x[k];
+            k += 1;
+        }
+    }
+    m
+}
+
+/// Linear functional on the variables giving trace of the symmetric block at `offset`.
+fn trace_objective(n_vars: usize, offset: usize, n: usize) -> Vec<f64> {
+    let mut c = vec![0.0; n_vars];
+    for j in 0..n {
+        c[offset + sym_len(j + 1) - 1] = 1.0;
+    }
+    c
+}
+
+/// Result of the decay-rate LMI for ẋ = A x.
+#[derive(Clone, Debug, Serialize, Deserialize)]
+pub struct LyapunovCertificate {
+    /// The LMI held at the returned point, checked by eigenvalues (not the solver's status).
+    pub certified: bool,
+    /// P (row-major rows), present when the solver returned a point.
+    pub p: Option<Vec<Vec<f64>>>,
+    /// max eig(AᵀP + PA + 2βP) at the returned point; ≤ −margin/2 is required.
+    pub lmi_max_eigenvalue: Option<f64>,
+    /// min eig(P); ≥ 1/2 is required (the SDP asks P ⪰ I, which only fixes the scale).
+    pub p_min_eigenvalue: Option<f64>,
+    pub margin: f64,
+    pub solver: SolverReport,
+}
+
+/// Finds P ⪰ I with AᵀP + PA + 2βP ⪯ −margin·I, minimizing trace P (which keeps P bounded),
+/// i.e. a certificate that ‖x(t)‖ decays at least like e^{−βt}. Feasible exactly when
+/// β < −max Re eig(A) (for margin → 0).
+pub fn lyapunov_decay_certificate(
+    a: &DMatrix<f64>,
+    decay: f64,
+    margin: f64,
+) -> Result<LyapunovCertificate> {
+    let n = a.nrows();
+    if a.ncols() != n || n == 0 {
+        return Err(CoreError::Shape {
+            field: "A".into(),
+            expected: "a non-empty square matrix".into(),
+            got: format!("{}×{}", a.nrows(), a.ncols()),
+        });
+    }
+    if !decay.is_finite() || !margin.is_finite() || margin < 0.0 || a.iter().any(|x| !x.is_finite())
+    {
+        return Err(CoreError::Invalid {
+            field: "A, decay, margin".into(),
+            message: "must be finite (margin ≥ 0)".into(),
+        });
+    }
+    let n_vars = sym_len(n);
+    let lyap = |x: &[f64]| {
+        let p = sym_from_vars(x, 0, n);
+        a.transpose() * &p + &p * a + &p * (2.0 * decay)
+    };
+    let mut problem = SdpProblem::new(n_vars);
+    problem.set_objective(trace_objective(n_vars, 0, n));
+    // −(AᵀP + PA + 2βP) − margin·I ⪰ 0
+    let neg_eye = -DMatrix::identity(n, n) * margin;
+    problem.add_psd(AffineSymMap::from_linear(n, n_vars, &neg_eye, |x| -lyap(x)));
+    // P − I ⪰ 0
+    problem.add_psd(AffineSymMap::from_linear(
+        n,
+        n_vars,
+        &-DMatrix::identity(n, n),
+        |x| sym_from_vars(x, 0, n),
+    ));
+    let solution = problem.solve()?;
+    let report = solution.report;
+    if !report.claims_solution() {
+        return Ok(LyapunovCertificate {
+            certified: false,
+            p: None,
+            lmi_max_eigenvalue: None,
+            p_min_eigenvalue: None,
+            margin,
+            solver: report,
+        });
+    }
+    let p = sym_from_vars(&solution.x, 0, n);
+    let lmi_max = symmetric_eigenvalues(&lyap(&solution.x))?
+        .last()
+        .copied()
+        .unwrap_or(0.0);
+    let p_min = symmetric_eigenvalues(&p)?.first().copied().unwrap_or(0.0);
+    Ok(LyapunovCertificate {
+        certified: lmi_max < 0.0 && lmi_max <= -0.5 * margin && p_min >= P_MIN_ACCEPTED,
+        p: Some(p.row_iter().map(|r| r.iter().copied().collect()).collect()),
+        lmi_max_eigenvalue: Some(lmi_max),
+        p_min_eigenvalue: Some(p_min),
+        margin,
+        solver: report,
+    })
+}
+
+// ------------------------------------------------------------------------------------------
+// LMI (23): synthesis of the hybrid observer (Q, W)
+// ------------------------------------------------------------------------------------------
+
+/// Where each unknown of LMI (23) sits in the SDP's variable vector:
+/// P1 (sym n), P2 (sym p), Q̄ (n × p, column-major), R̄ (p × p, column-major).
+#[derive(Clone, Copy, Debug)]
+struct Layout {
+    n: usize,
+    p: usize,
+}
+
+impl Layout {
+    fn p2(&self) -> usize {
+        sym_len(self.n)
+    }
+    fn q_bar(&self) -> usize {
+        self.p2() + sym_len(self.p)
+    }
+    fn r_bar(&self) -> usize {
+        self.q_bar() + self.n * self.p
+    }
+    fn len(&self) -> usize {
+        self.r_bar() + self.p * self.p
+    }
+    fn unpack(&self, x: &[f64]) -> LmiUnknowns {
+        let (n, p) = (self.n, self.p);
+        LmiUnknowns {
+            p1: sym_from_vars(x, 0, n),
+            p2: sym_from_vars(x, self.p2(), p),
+            q_bar: DMatrix::from_column_slice(n, p, &x[self.q_bar()..self.q_bar() + n * p]),
+            r_bar: DMatrix::from_column_slice(p, p, &x[self.r_bar()..self.r_bar() + p * p]),
+        }
+    }
+}
+
+/// The unknowns of LMI (23).
+#[derive(Clone, Debug)]
+pub struct LmiUnknowns {
+    /// P1 = P1ᵀ ≻ 0 (n × n)
+    pub p1: DMatrix<f64>,
+    /// P2 = P2ᵀ ≻ 0 (p × p)
+    pub p2: DMatrix<f64>,
+    /// Q̄ = P1 Q (n × p)
+    pub q_bar: DMatrix<f64>,
+    /// R̄ = P2 R = P2 (W + H2 Q) (p × p)
+    pub r_bar: DMatrix<f64>,
+}
+
+impl LmiUnknowns {
+    /// Q = P1⁻¹ Q̄ and W = P2⁻¹ R̄ − H2 Q.
+    pub fn observer(&self, h2: &DMatrix<f64>) -> Option<(DMatrix<f64>, DMatrix<f64>)> {
+        let q = self.p1.clone().cholesky()?.solve(&self.q_bar);
+        let r = self.p2.clone().cholesky()?.solve(&self.r_bar);
+        let w = r - h2 * &q;
+        (q.iter().chain(w.iter()).all(|v| v.is_finite())).then_some((q, w))
+    }
+}
+
+/// The block matrix of LMI (23) at (γ, λ):
+///
+/// ```text
+/// [[ He(P1 𝔄 − Q̄ H2) + γ P1 ,  −𝔄ᵀ H2ᵀ P2 + H2ᵀ R̄ᵀ − Q̄ ],
+///  [          •              ,   He(R̄) + (γ − λ) P2     ]]
+/// ```
+///
+/// which equals He(P M) + γ P + λ (Nᵀ P N − P) for P = diag(P1, P2) (a test checks it).
+pub fn observer_lmi_matrix(
+    extended: &DMatrix<f64>,
+    h2: &DMatrix<f64>,
+    u: &LmiUnknowns,
+    decay_rate: f64,
+    sampling_rate: f64,
+) -> DMatrix<f64> {
+    let (n, p) = (extended.nrows(), h2.nrows());
+    let a11 = &u.p1 * extended - &u.q_bar * h2;
+    let b11 = &a11 + a11.transpose() + &u.p1 * decay_rate;
+    let b12 = -(extended.transpose() * h2.transpose() * &u.p2)
+        + h2.transpose() * u.r_bar.transpose()
+        - &u.q_bar;
+    let b22 = &u.r_bar + u.r_bar.transpose() + &u.p2 * (decay_rate - sampling_rate);
+    let mut out = DMatrix::zeros(n + p, n + p);
+    out.view_mut((0, 0), (n, n)).copy_from(&b11);
+    out.view_mut((0, n), (n, p)).copy_from(&b12);
+    out.view_mut((n, 0), (p, n)).copy_from(&b12.transpose());
+    out.view_mut((n, n), (p, p)).copy_from(&b22);
+    out
+}
+
+/// Eigenvalue check of a returned point.
+#[derive(Clone, Debug, Serialize, Deserialize, PartialEq)]
+pub struct Certificate {
+    /// max eig of the LMI block matrix at the returned point; must be ≤ −margin/2 (< 0).
+    pub lmi_max_eigenvalue: f64,
+    /// min eig of P = diag(P1, P2); the SDP asks P ⪰ I, the check accepts ≥ 1/2 (any P ≻ 0
+    /// certifies; reduced-accuracy solves land slightly below 1).
+    pub p_min_eigenvalue: f64,
+    pub p_max_eigenvalue: f64,
+    /// cond(P) = λ_max(P)/λ_min(P): the constant of E‖χ̃(t)‖² ≤ cond(P) e^{−γt} ‖χ̃(0)‖² [eq:27a].
+    pub condition_number: f64,
+}
+
+/// One SDP solve of LMI (23) and the check of its point.
+#[derive(Clone, Debug)]
+pub struct LmiAttempt {
+    pub certified: bool,
+    pub unknowns: Option<LmiUnknowns>,
+    /// (Q, W) recovered from the point, when it has one.
+    pub observer: Option<(DMatrix<f64>, DMatrix<f64>)>,
+    pub certificate: Option<Certificate>,
+    pub solver: SolverReport,
+}
+
+/// Smallest eigenvalue of P accepted by the check. P ⪰ I only fixes the scale of a
+/// homogeneous LMI: the certificate needs P ≻ 0, and a solve at reduced accuracy
+/// (clarabel's `AlmostSolved`) returns λ_min(P) = 1 − O(1e-5).
+pub const P_MIN_ACCEPTED: f64 = 0.5;
+
+/// How the homogeneous LMI is made well posed; shown with every result.
+pub const NORMALIZATION: &str = "P1 ⪰ I, P2 ⪰ I (fixes the scale of the homogeneous LMI); LMI(23) ⪯ −ε·I (strictness margin ε); no objective (feasibility: the interior-point method returns a well-centred point)";
+
+/// LMI (23) for one design, assembled once: its γ- and λ-dependent parts are kept apart, so
+/// every solve in a bisection or a curve only recombines evaluated columns.
+#[derive(Clone, Debug)]
+pub struct ObserverLmi {
+    layout: Layout,
+    extended: DMatrix<f64>,
+    h2: DMatrix<f64>,
+    /// LMI at γ = λ = 0.
+    base: AffineSymMap,
+    /// ∂LMI/∂γ = diag(P1, P2).
+    gamma_part: AffineSymMap,
+    /// ∂LMI/∂λ = −diag(0, P2).
+    lambda_part: AffineSymMap,
+    p1_minus_identity: AffineSymMap,
+    p2_minus_identity: AffineSymMap,
+    trace: Vec<f64>,
+    objective: LmiObjective,
+    /// max Re eig 𝔄.
+    pub extended_abscissa: f64,
+}
+
+/// What the feasibility SDP minimizes besides satisfying the constraints.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum LmiObjective {
+    /// Nothing: the interior-point method stops at a well-centred interior point, which
+    /// certifies right up to the edge of feasibility (the default).
+    Feasibility,
+    /// trace P1 + trace P2: smaller P, but the point sits on the margin's boundary and near
+    /// the edge of feasibility fails to certify more often (kept for comparison).
+    MinTrace,
+}
+
+impl ObserverLmi {
+    pub fn new(design: &crate::design::Design) -> Self {
+        let layout = Layout {
+            n: design.n,
+            p: design.dims.outputs,
+        };
+        let (n, p) = (layout.n, layout.p);
+        let d = n + p;
+        let nv = layout.len();
+        let extended = design.extended.clone();
+        let h2 = design.h2.clone();
+        let zero = DMatrix::zeros(d, d);
+        let at = |gamma: f64, lambda: f64| {
+            let (e, h) = (&extended, &h2);
+            move |x: &[f64]| observer_lmi_matrix(e, h, &layout.unpack(x), gamma, lambda)
+        };
+        let base = AffineSymMap::from_linear(d, nv, &zero, at(0.0, 0.0));
+        let gamma_part = AffineSymMap::from_linear(d, nv, &zero, |x| {
+            let u = layout.unpack(x);
+            crate::linalg::block_diag(&[&u.p1, &u.p2])
+        });
+        let lambda_part = AffineSymMap::from_linear(d, nv, &zero, |x| {
+            let u = layout.unpack(x);
+            -crate::linalg::block_diag(&[&DMatrix::zeros(n, n), &u.p2])
+        });
+        let p1_minus_identity =
+            AffineSymMap::from_linear(n, nv, &-DMatrix::identity(n, n), |x| sym_from_vars(x, 0, n));
+        let p2_minus_identity = AffineSymMap::from_linear(p, nv, &-DMatrix::identity(p, p), |x| {
+            sym_from_vars(x, layout.p2(), p)
+        });
+        let mut trace = trace_objective(nv, 0, n);
+        for (t, v) in trace.iter_mut().zip(trace_objective(nv, layout.p2(), p)) {
+            *t += v;
+        }
+        Self {
+            layout,
+            extended,
+            h2,
+            base,
+            gamma_part,
+            lambda_part,
+            p1_minus_identity,
+            p2_minus_identity,
+            trace,
+            objective: LmiObjective::Feasibility,
+            extended_abscissa: design.extended_abscissa,
+        }
+    }
+
+    /// The same LMI with another objective.
+    pub fn with_objective(mut self, objective: LmiObjective) -> Self {
+        self.objective = objective;
+        self
+    }
+
+    /// The bound every (Q, W) obeys: λ ≥ γ + 2 max Re eig 𝔄 (MATH.md §7), clamped at 0.
+    pub fn necessary_sampling_rate(&self, decay_rate: f64) -> f64 {
+        (decay_rate + 2.0 * self.extended_abscissa).max(0.0)
+    }
+
+    /// Feasibility SDP at (γ, λ) with margin ε, and the eigenvalue check of its point.
+    pub fn solve(&self, sampling_rate: f64, decay_rate: f64, margin: f64) -> Result<LmiAttempt> {
+        let d = self.layout.n + self.layout.p;
+        let mut problem = SdpProblem::new(self.layout.len());
+        if self.objective == LmiObjective::MinTrace {
+            problem.set_objective(self.trace.clone());
+        }
+        // −LMI(γ, λ) − ε I ⪰ 0
+        let neg_lmi = AffineSymMap::combination(&[
+            (-1.0, &self.base),
+            (-decay_rate, &self.gamma_part),
+            (-sampling_rate, &self.lambda_part),
+        ])
+        .with_constant(&(-DMatrix::identity(d, d) * margin));
+        problem.add_psd(neg_lmi);
+        problem.add_psd(self.p1_minus_identity.clone());
+        problem.add_psd(self.p2_minus_identity.clone());
+        let solution = problem.solve()?;
+        Ok(self.check_point(
+            &solution.x,
+            solution.report,
+            sampling_rate,
+            decay_rate,
+            margin,
+        ))
+    }
+
+    fn check_point(
+        &self,
+        x: &[f64],
+        solver: SolverReport,
+        rate: f64,
+        decay: f64,
+        margin: f64,
+    ) -> LmiAttempt {
+        if !solver.claims_solution() || x.iter().any(|v| !v.is_finite()) {
+            return LmiAttempt {
+                certified: false,
+                unknowns: None,
+                observer: None,
+                certificate: None,
+                solver,
+            };
+        }
+        let unknowns = self.layout.unpack(x);
+        let lmi = observer_lmi_matrix(&self.extended, &self.h2, &unknowns, decay, rate);
+        let lmi_max = symmetric_eigenvalues(&lmi)
+            .ok()
+            .and_then(|v| v.last().copied());
+        let mut p_eigs = symmetric_eigenvalues(&unknowns.p1).unwrap_or_default();
+        p_eigs.extend(symmetric_eigenvalues(&unknowns.p2).unwrap_or_default());
+        let p_min = p_eigs.iter().copied().fold(f64::INFINITY, f64::min);
+        let p_max = p_eigs.iter().copied().fold(f64::NEG_INFINITY, f64::max);
+        let observer = unknowns.observer(&self.h2);
+        let certificate = lmi_max.map(|lmi_max| Certificate {
+            lmi_max_eigenvalue: lmi_max,
+            p_min_eigenvalue: p_min,
+            p_max_eigenvalue: p_max,
+            condition_number: p_max / p_min,
+        });
+        let certified = certificate.as_ref().is_some_and(|c| {
+            c.lmi_max_eigenvalue < 0.0
+                && c.lmi_max_eigenvalue <= -0.5 * margin
+                && c.p_min_eigenvalue >= P_MIN_ACCEPTED
+        }) && observer.is_some();
+        LmiAttempt {
+            certified,
+            unknowns: Some(unknowns),
+            observer,
+            certificate,
+            solver,
+        }
+    }
+
+    /// For p = 1 only: min λ subject to LMI(γ, λ) ⪯ 0 with P2 = 1 (the LMI is homogeneous,
+    /// so this fixes its scale) and P1 ⪰ 1e-9·I. λ then enters linearly: one SDP instead of a
+    /// bisection (MATH.md §7's hint). The margins are left out on purpose: at P2 = 1 an
+    /// absolute margin would not mean what it means under P ⪰ I (there P2 ≫ P1 is typical),
+    /// and this value is only the starting point of a certified search.
+    pub fn min_rate_single_sdp(&self, decay_rate: f64) -> Result<(Option<f64>, SolverReport)> {
+        let (n, p) = (self.layout.n, self.layout.p);
+        debug_assert_eq!(p, 1);
+        let d = n + p;
+        let nv = self.layout.len() + 1;
+        let lambda_var = nv - 1;
+        let layout = self.layout;
+        let (e, h) = (&self.extended, &self.h2);
+        let mut problem = SdpProblem::new(nv);
+        let mut c = vec![0.0; nv];
+        c[lambda_var] = 1.0;
+        problem.set_objective(c);
+        problem.add_equality(vec![(layout.p2(), 1.0)], 1.0);
+        // −LMI(γ, λ) ⪰ 0 with the λ P2 term written as λ·diag(0, 1) (P2 = 1).
+        let mut reset = DMatrix::zeros(d, d);
+        reset[(n, n)] = 1.0;
+        let neg_lmi = AffineSymMap::from_linear(d, nv, &DMatrix::zeros(d, d), |x| {
+            -(observer_lmi_matrix(e, h, &layout.unpack(x), decay_rate, 0.0)
+                - &reset * x[lambda_var])
+        });
+        problem.add_psd(neg_lmi);
+        let p1 = AffineSymMap::from_linear(n, nv, &(-DMatrix::identity(n, n) * 1e-9), |x| {
+            sym_from_vars(x, 0, n)
+        });
+        problem.add_psd(p1);
+        let solution = problem.solve()?;
+        let value = solution
+            .x
+            .get(lambda_var)
+            .copied()
+            .filter(|v| v.is_finite());
+        let ok = solution.report.claims_solution();
+        Ok((value.filter(|_| ok), solution.report))
+    }
+}

@@ -1,0 +1,320 @@
+//! Exact mean and second moment of the sampled error system (MATH.md §5, §7), which the
+//! paper does not have: flows are linear and jumps arrive at rate λ, so the moments solve
+//! linear ODEs exactly.
+//!
+//! ```text
+//! d/dt E[χ̃]     = M̄ E[χ̃],                 M̄ = M + λ (N − I)
+//! d/dt E[χ̃χ̃ᵀ]  = 𝓛(X) = M X + X Mᵀ + λ (N X Nᵀ − X)
+//! ```
+//!
+//! with M the error flow [[𝔄 − Q H2, −Q], [−H2 𝔄 + R H2, R]], R = W + H2 Q (the innovation
+//! flow), and N = diag(I_n, 0_p) the reset. 𝓛 maps symmetric matrices to symmetric ones, and
+//! its spectral abscissa is attained there (it generates a positive semigroup on the PSD cone),
+//! so it is represented on the half-vectorization: dimension d(d+1)/2 instead of d².
+//!
+//! The full closed loop (x̃_α, χ̃) has flow [[𝔄_c, −𝔅_c H], [0, M]] and jump diag(I, N). Its
+//! second-moment operator is block triangular in (X_αα, X_αχ, X_χχ): X_χχ evolves by 𝓛,
+//! X_αχ by Y ↦ 𝔄_c Y + Y M̄ᵀ, X_αα by X ↦ 𝔄_c X + X 𝔄_cᵀ (x̃_α does not jump). Its spectral
+//! abscissa is therefore max(α(𝓛), α(𝔄_c) + α(M̄), 2 α(𝔄_c)), exact and cheap; a test checks it
+//! against the brute-force operator on the full state.
+
+use nalgebra::{DMatrix, DVector};
+use serde::{Deserialize, Serialize};
+
+use crate::design::Design;
+use crate::error::Result;
+use crate::linalg::{expm, spectral_abscissa};
+
+/// M, the flow of χ̃ between samples.
+pub fn error_flow(design: &Design, q: &DMatrix<f64>, w: &DMatrix<f64>) -> DMatrix<f64> {
+    let a = &design.extended;
+    let h2 = &design.h2;
+    let r = innovation_flow(design, q, w);
+    let (n, p) = (design.n, design.dims.outputs);
+    let mut m = DMatrix::zeros(n + p, n + p);
+    m.view_mut((0, 0), (n, n)).copy_from(&(a - q * h2));
+    m.view_mut((0, n), (n, p)).copy_from(&-q);
+    m.view_mut((n, 0), (p, n)).copy_from(&(-(h2 * a) + &r * h2));
+    m.view_mut((n, n), (p, p)).copy_from(&r);
+    m
+}
+
+/// R = W + H2 Q (p × p): the flow of χ̃2, not the R of the regulator equations.
+pub fn innovation_flow(design: &Design, q: &DMatrix<f64>, w: &DMatrix<f64>) -> DMatrix<f64> {
+    w + &design.h2 * q
+}
+
+/// The diagonal of N = diag(I_n, 0_p).
+pub fn jump_reset_diagonal(n: usize, p: usize) -> Vec<f64> {
+    (0..n + p).map(|i| if i < n { 1.0 } else { 0.0 }).collect()
+}
+
+/// M̄ = M + λ (N − I): the generator of E[χ̃].
+pub fn mean_generator(m: &DMatrix<f64>, reset: &[f64], rate: f64) -> DMatrix<f64> {
+    let mut g = m.clone();
+    for (i, r) in reset.iter().enumerate() {
+        g[(i, i)] += rate * (r - 1.0);
+    }
+    g
+}
+
+/// Index of entry (i, j), i ≤ j, of the half-vectorization (upper triangle, column by column).
+fn vech_index(i: usize, j: usize) -> usize {
+    j * (j + 1) / 2 + i
+}
+
+/// 𝓛(X) = F X + X Fᵀ + λ (J X Jᵀ − X) on the half-vectorization of symmetric matrices.
+/// Coordinates are the upper-triangle entries; the basis element of (i, j) is
+/// e_i e_jᵀ + e_j e_iᵀ (i < j) or e_i e_iᵀ.
+pub fn second_moment_generator(
+    flow: &DMatrix<f64>,
+    jump: &DMatrix<f64>,
+    rate: f64,
+) -> DMatrix<f64> {
+    let d = flow.nrows();
+    let dim = d * (d + 1) / 2;
+    let mut op = DMatrix::zeros(dim, dim);
+    let mut fe = DMatrix::zeros(d, d);
+    let mut je = DMatrix::zeros(d, d);
+    for j in 0..d {
+        for i in 0..=j {
+            // F E with E = e_i e_jᵀ + e_j e_iᵀ (or e_i e_iᵀ): column i of F goes to column j,
+            // column j of F to column i; likewise J E. Then Y = F E + (F E)ᵀ + λ (J E Jᵀ − E).
+            fe.fill(0.0);
+            je.fill(0.0);
+            fe.set_column(j, &flow.column(i));
+            je.set_column(j, &jump.column(i));
+            if i != j {
+                fe.set_column(i, &flow.column(j));
+                je.set_column(i, &jump.column(j));
+            }
+            let col = vech_index(i, j);
+            for l in 0..d {
+                for k in 0..=l {
+                    // (J E Jᵀ)_{k,l} = Σ_c (J E)_{k,c} J_{l,c}; J E has two non-zero columns.
+                    let mut jej = je[(k, j)] * jump[(l, j)];
+                    if i != j {
+                        jej += je[(k, i)] * jump[(l, i)];
+                    }
+                    op[(vech_index(k, l), col)] = fe[(k, l)] + fe[(l, k)] + rate * jej;
+                }
+            }
+            op[(col, col)] -= rate;
+        }
+    }
+    op
+}
+
+/// N = diag(I_n, 0_p) as a matrix.
+pub fn jump_reset(n: usize, p: usize) -> DMatrix<f64> {
+    DMatrix::from_diagonal(&DVector::from_vec(jump_reset_diagonal(n, p)))
+}
+
+/// Exact rates of a design (MATH.md's conventions: mean-square rates on E‖·‖², mean rates
+/// on ‖E ·‖).
+#[derive(Clone, Copy, Debug, Serialize, Deserialize, PartialEq)]
+pub struct ExactRates {
+    /// −α(𝓛): E‖χ̃(t)‖² ≤ c e^{−rt} exactly for every r below it.
+    pub ms_decay_rate: f64,
+    /// −α(M̄): ‖E χ̃(t)‖ rate.
+    pub mean_decay_rate: f64,
+    /// Mean-square rate of the full closed loop (x̃_α, χ̃).
+    pub full_loop_ms_decay_rate: f64,
+    /// Mean rate of the full closed loop.
+    pub full_loop_mean_decay_rate: f64,
+    /// The full loop's mean-square rate is positive.
+    pub mean_square_stable: bool,
+}
+
+/// The exact rates of the design with observer (Q, W) at sampling rate λ.
+pub fn exact_rates(
+    design: &Design,
+    q: &DMatrix<f64>,
+    w: &DMatrix<f64>,
+    rate: f64,
+) -> Result<ExactRates> {
+    let m = error_flow(design, q, w);
+    let reset = jump_reset_diagonal(design.n, design.dims.outputs);
+    let mean_abscissa = spectral_abscissa(&mean_generator(&m, &reset, rate))?;
+    let ms_abscissa = spectral_abscissa(&second_moment_generator(
+        &m,
+        &jump_reset(design.n, design.dims.outputs),
+        rate,
+    ))?;
+    let ac = -design.extended_closed_loop_decay;
+    let full_ms = ms_abscissa.max(ac + mean_abscissa).max(2.0 * ac);
+    let full_mean = mean_abscissa.max(ac);
+    Ok(ExactRates {
+        ms_decay_rate: -ms_abscissa,
+        mean_decay_rate: -mean_abscissa,
+        full_loop_ms_decay_rate: -full_ms,
+        full_loop_mean_decay_rate: -full_mean,
+        mean_square_stable: full_ms < 0.0,
+    })
+}
+
+/// E‖x(t)‖² on the grid t_k = k h, k = 0..=steps, for x' = F x with jumps x ↦ J x at rate λ
+/// from a deterministic x(0) = `chi0`: X(t) = e^{𝓛t} x₀x₀ᵀ, E‖x‖² = tr X.
+pub fn second_moment_trajectory(
+    flow: &DMatrix<f64>,
+    jump: &DMatrix<f64>,
+    rate: f64,
+    chi0: &DVector<f64>,
+    step: f64,
+    steps: usize,
+) -> Result<Vec<f64>> {
+    let d = flow.nrows();
+    let op = second_moment_generator(flow, jump, rate);
+    let propagator = expm(&(op * step))?;
+    let mut x = DVector::zeros(d * (d + 1) / 2);
+    for j in 0..d {
+        for i in 0..=j {
+            x[vech_index(i, j)] = chi0[i] * chi0[j];
+        }
+    }
+    let diag: Vec<usize> = (0..d).map(|i| vech_index(i, i)).collect();
+    let mut out = Vec::with_capacity(steps + 1);
+    for k in 0..=steps {
+        if k > 0 {
+            x = &propagator * &x;
+        }
+        out.push(diag.iter().map(|&i| x[i]).sum());
+    }
+    Ok(out)
+}
+
+/// E[s(t)] on the grid for a linear flow F with jumps s ↦ J s at Poisson rate λ:
+/// d/dt E[s] = (F + λ (J − I)) E[s].
+pub fn mean_trajectory(
+    flow: &DMatrix<f64>,
+    jump: &DMatrix<f64>,
+    rate: f64,
+    s0: &DVector<f64>,
+    step: f64,
+    steps: usize,
+) -> Result<Vec<DVector<f64>>> {
+    let n = flow.nrows();
+    let generator = flow + (jump - DMatrix::<f64>::identity(n, n)) * rate;
+    let propagator = expm(&(generator * step))?;
+    let mut out = Vec::with_capacity(steps + 1);
+    let mut s = s0.clone();
+    out.push(s.clone());
+    for _ in 0..steps {
+        s = &propagator * &s;
+        out.push(s.clone());
+    }
+    Ok(out)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::linalg::kron;
+
+    /// 𝓛 on vech against the full Kronecker form I ⊗ M + M ⊗ I + λ (N ⊗ N − I) (column-major
+    /// vec) applied to a symmetric matrix.
+    #[test]
+    fn vech_operator_matches_kronecker_form_on_symmetric_matrices() {
+        let d = 4;
+        let m = DMatrix::from_fn(d, d, |i, j| {
+            ((i * 7 + j * 3) % 5) as f64 - 2.0 + if i == j { -1.0 } else { 0.0 }
+        });
+        let rate = 1.7;
+        // A general (non-diagonal) jump, as the full closed loop has.
+        let nmat = DMatrix::from_fn(d, d, |i, j| {
+            if i == j {
+                0.5 + 0.1 * i as f64
+            } else {
+                0.2 * ((i + 2 * j) % 3) as f64 - 0.2
+            }
+        });
+        let op = second_moment_generator(&m, &nmat, rate);
+        let eye = DMatrix::<f64>::identity(d, d);
+        let full = kron(&eye, &m)
+            + kron(&m, &eye)
+            + (kron(&nmat, &nmat) - DMatrix::identity(d * d, d * d)) * rate;
+        // A symmetric test matrix, its vech, and both images.
+        let x = DMatrix::from_fn(d, d, |i, j| 1.0 + (i + j) as f64 * 0.5 + (i * j) as f64);
+        let mut vech = DVector::zeros(d * (d + 1) / 2);
+        for j in 0..d {
+            for i in 0..=j {
+                vech[vech_index(i, j)] = x[(i, j)];
+            }
+        }
+        let image_vech = &op * &vech;
+        let image_full = &full * DVector::from_column_slice(x.as_slice());
+        for j in 0..d {
+            for i in 0..=j {
+                let want = image_full[j * d + i];
+                assert!(
+                    (image_vech[vech_index(i, j)] - want).abs() < 1e-12,
+                    "({i},{j})"
+                );
+            }
+        }
+    }
+}
+
+/// Exact moment trajectories in time, what the Monte-Carlo is compared against.
+#[derive(Clone, Debug, Serialize, Deserialize, PartialEq)]
+pub struct MomentTrajectories {
+    /// E[e_p(t)], indexed [time][component]. Exact for any linear plant (also a "true" plant
+    /// that differs from the design model): the mean obeys a linear ODE under Poisson jumps.
+    pub mean_e_p: Vec<Vec<f64>>,
+    /// E‖χ̃(t)‖² (None when the simulated plant differs from the design model: χ̃ is then no
+    /// longer autonomous).
+    pub ms_chi_tilde: Option<Vec<f64>>,
+    /// E‖x̃(t)‖², x̃ = (x̃_α, χ̃), under the same condition.
+    pub ms_full_state: Option<Vec<f64>>,
+}
+
+/// E[e_p], E‖χ̃‖² and E‖x̃‖² on t_k = k h from the deterministic initial state s0 of the
+/// closed loop `cl` built for `design` with observer (Q, W).
+#[allow(clippy::too_many_arguments)]
+pub fn exact_trajectories(
+    design: &Design,
+    q: &DMatrix<f64>,
+    w: &DMatrix<f64>,
+    cl: &crate::closed_loop::ClosedLoop,
+    model_matches: bool,
+    s0: &DVector<f64>,
+    step: f64,
+    steps: usize,
+) -> Result<MomentTrajectories> {
+    let rate = design.sampling_rate;
+    let mean_s = mean_trajectory(&cl.flow, &cl.jump, rate, s0, step, steps)?;
+    let mean_e_p = mean_s
+        .iter()
+        .map(|s| (&cl.error_output * s).iter().copied().collect())
+        .collect();
+    let (mut ms_chi_tilde, mut ms_full_state) = (None, None);
+    if let (true, Some(tchi), Some(talpha)) = (model_matches, &cl.chi_tilde, &cl.x_alpha_tilde) {
+        let (n, p) = (design.n, design.dims.outputs);
+        let m = error_flow(design, q, w);
+        let reset = jump_reset(n, p);
+        let chi0 = tchi * s0;
+        ms_chi_tilde = Some(second_moment_trajectory(
+            &m, &reset, rate, &chi0, step, steps,
+        )?);
+        // (x̃_α, χ̃): flow [[𝔄_c, −𝔅_c H], [0, M]], jump diag(I_n, N), H = [H2, 0].
+        let mut h = DMatrix::zeros(p, n + p);
+        h.view_mut((0, 0), (p, n)).copy_from(&design.h2);
+        let coupling = -(&design.injection * h);
+        let flow = crate::linalg::block(&[
+            &[Some(&design.extended_closed_loop), Some(&coupling)],
+            &[None, Some(&m)],
+        ]);
+        let jump = crate::linalg::block_diag(&[&DMatrix::identity(n, n), &reset]);
+        let mut x0 = DVector::zeros(2 * n + p);
+        x0.rows_mut(0, n).copy_from(&(talpha * s0));
+        x0.rows_mut(n, n + p).copy_from(&chi0);
+        ms_full_state = Some(second_moment_trajectory(
+            &flow, &jump, rate, &x0, step, steps,
+        )?);
+    }
+    Ok(MomentTrajectories {
+        mean_e_p,
+        ms_chi_tilde,
+        ms_full_state,
+    })
+}

@@ -1,0 +1,293 @@
+//! The paper's claims (reference/paper-examples.json), checked on its two examples, and the
+//! core's own guarantees: every synthesized design verified by its exact rate.
+
+use nalgebra::DMatrix;
+use sporadic_core::CancelToken;
+use sporadic_core::design::{design, stabilizer_state_matrix};
+use sporadic_core::job::prepare;
+use sporadic_core::linalg::{block, block_diag, spectral_abscissa, symmetric_eigenvalues};
+use sporadic_core::lmi::{ObserverLmi, observer_lmi_matrix};
+use sporadic_core::moments::{
+    error_flow, exact_rates, jump_reset, second_moment_generator, second_moment_trajectory,
+};
+use sporadic_core::scenario::{Model, Scenario};
+use sporadic_core::synthesis::{max_decay, min_rate, synthesize};
+
+const EXAMPLE1: &str = include_str!("../../../assets/presets/example1.json");
+const EXAMPLE1_PUBLISHED: &str = include_str!("../../../assets/presets/example1-published.json");
+const EXAMPLE2: &str = include_str!("../../../assets/presets/example2.json");
+const EXAMPLE2_PUBLISHED: &str = include_str!("../../../assets/presets/example2-published.json");
+
+fn model(text: &str) -> Model {
+    Scenario::from_json(text).expect("preset is valid").1
+}
+
+fn rows(m: &DMatrix<f64>) -> String {
+    format!("{m:.4}")
+}
+
+#[test]
+fn printed_a_zeta_of_both_examples_follows_from_k_1_0() {
+    for text in [EXAMPLE1, EXAMPLE2] {
+        let m = model(text);
+        let (g1, g2, k) = m
+            .internal_model
+            .clone()
+            .expect("preset has the internal model");
+        let (a_zeta, b_zeta, c_zeta, d_zeta) =
+            m.stabilizer.clone().expect("preset has the stabilizer");
+        assert_eq!(k, DMatrix::from_row_slice(1, 2, &[1.0, 0.0]));
+        let rebuilt = stabilizer_state_matrix(&m.plant, &g1, &g2, &k, &b_zeta, &c_zeta, &d_zeta);
+        assert!(
+            (&rebuilt - &a_zeta).amax() < 1e-12,
+            "A_ζ = A + B C_ζ − B_ζ C:\n{}\nprinted\n{}",
+            rows(&rebuilt),
+            rows(&a_zeta)
+        );
+    }
+}
+
+#[test]
+fn example1_extended_closed_loop_is_hurwitz_and_property1_holds() {
+    let d = design(&model(EXAMPLE1)).expect("design");
+    // The paper states β = 0.1, a lower bound (MATH.md §9): the actual decay is 0.8.
+    assert!(
+        d.extended_closed_loop_decay >= 0.1,
+        "decay {}",
+        d.extended_closed_loop_decay
+    );
+    assert!((d.extended_closed_loop_decay - 0.8).abs() < 1e-6);
+    let p1 = d.property1.expect("𝔄_c Hurwitz gives Property 1");
+    assert!(
+        p1.output_residual < 1e-9,
+        "H1 X_M − F_p = {}",
+        p1.output_residual
+    );
+    assert!(p1.internal_model_residual < 1e-9);
+    // The position x_pos tracks 10 F_p w (C_p = [0.1, 0]): row 1 of X_M is 10 F_p.
+    let f = &d.plant.f;
+    for j in 0..2 {
+        assert!((p1.x_m[(0, j)] - 10.0 * f[(0, j)]).abs() < 1e-9);
+    }
+}
+
+#[test]
+fn example1_lmi_feasible_at_rate_2_gamma_0_1() {
+    let m = model(EXAMPLE1);
+    let d = design(&m).expect("design");
+    let r = synthesize(&d, 2.0, 0.1, m.margin).expect("runs");
+    assert!(r.feasible, "{:?}", r.certificate);
+    assert!(r.verified);
+    let exact = r.ms_decay_rate.expect("exact rate of a feasible design");
+    assert!(exact >= 0.1, "exact mean-square rate {exact} below γ");
+    assert!(r.mean_square_stable == Some(true));
+}
+
+#[test]
+fn example2_lmi_feasible_at_rate_4_5_gamma_0_1() {
+    let m = model(EXAMPLE2);
+    let d = design(&m).expect("design");
+    let r = synthesize(&d, 4.5, 0.1, m.margin).expect("runs");
+    assert!(r.feasible, "{:?}", r.certificate);
+    assert!(r.ms_decay_rate.expect("exact") >= 0.1);
+    assert!(r.verified);
+}
+
+#[test]
+fn example1_min_rate_increases_with_decay_rate_and_stays_above_the_bound() {
+    let m = model(EXAMPLE1);
+    let d = design(&m).expect("design");
+    let cancel = CancelToken::new();
+    let mut last = 0.0;
+    for gamma in [0.02, 0.06, 0.1, 0.14] {
+        let r = min_rate(&d, gamma, m.margin, &cancel).expect("runs");
+        let lam = r.sampling_rate_min.expect("reachable");
+        assert!(lam > last, "λ_min({gamma}) = {lam} not above {last}");
+        assert!(
+            lam >= r.necessary_sampling_rate,
+            "below the bound that holds for every design"
+        );
+        assert!(
+            r.design.ms_decay_rate.expect("exact") >= gamma,
+            "design at λ_min verified"
+        );
+        last = lam;
+        if gamma == 0.1 {
+            // The paper: γ ≥ 0.1 needs λ ≥ 2 (its SDPT3 run); our certified value is at most 2.
+            assert!(lam <= 2.0, "λ_min(0.1) = {lam}");
+        }
+    }
+}
+
+#[test]
+fn example1_max_decay_at_rate_2_reaches_0_1() {
+    let m = model(EXAMPLE1);
+    let d = design(&m).expect("design");
+    let r = max_decay(&d, 2.0, m.margin, &CancelToken::new(), &mut |_| {}).expect("runs");
+    let g = r.decay_rate_max.expect("feasible");
+    assert!(g >= 0.1 && g < r.necessary_decay_rate, "γ_max = {g}");
+    assert!(r.design.ms_decay_rate.expect("exact") >= g);
+    assert!(
+        r.steps
+            .iter()
+            .filter(|s| s.certified)
+            .all(|s| s.decay_rate <= g)
+    );
+}
+
+#[test]
+fn example1_published_design_is_mean_square_stable_at_rate_2() {
+    let (m, d) =
+        prepare(&Scenario::from_json(EXAMPLE1_PUBLISHED).expect("valid").0).expect("design");
+    let (q, w) = m.observer.clone().expect("published Q, W");
+    let r = exact_rates(&d, &q, &w, 2.0).expect("rates");
+    assert!(r.mean_square_stable);
+    // Measured: 0.1304 > γ = 0.1, as the paper claims.
+    assert!(
+        r.ms_decay_rate > 0.1 && r.ms_decay_rate < 0.14,
+        "{}",
+        r.ms_decay_rate
+    );
+}
+
+/// A finding, not a claim of the paper: with the printed regulator of Example 2, the printed
+/// (Q, W) leave 𝔄 − Q H2 with an eigenvalue near +39 and the error system unstable in mean and
+/// mean square at λ = 4.5 (and for every larger λ). Our synthesized design is fine.
+#[test]
+fn example2_published_design_is_not_mean_square_stable() {
+    let (m, d) =
+        prepare(&Scenario::from_json(EXAMPLE2_PUBLISHED).expect("valid").0).expect("design");
+    let (q, w) = m.observer.clone().expect("published Q, W");
+    let r = exact_rates(&d, &q, &w, 4.5).expect("rates");
+    assert!(!r.mean_square_stable);
+    assert!(r.ms_decay_rate < -2.0 && r.mean_decay_rate < -1.0, "{r:?}");
+    assert!(spectral_abscissa(&(&d.extended - &q * &d.h2)).expect("eig") > 30.0);
+}
+
+#[test]
+fn lmi_23_equals_the_generator_of_the_quadratic_lyapunov_function() {
+    let m = model(EXAMPLE1);
+    let d = design(&m).expect("design");
+    let lmi = ObserverLmi::new(&d);
+    let attempt = lmi.solve(2.0, 0.1, m.margin).expect("runs");
+    let u = attempt.unknowns.expect("point");
+    let (q, w) = attempt.observer.expect("observer");
+    let mm = error_flow(&d, &q, &w);
+    let p = block_diag(&[&u.p1, &u.p2]);
+    let nn = jump_reset(d.n, 1);
+    let generator =
+        &p * &mm + mm.transpose() * &p + &p * 0.1 + (nn.transpose() * &p * &nn - &p) * 2.0;
+    let direct = observer_lmi_matrix(&d.extended, &d.h2, &u, 0.1, 2.0);
+    let scale = direct.amax();
+    assert!((generator - direct).amax() < 1e-9 * scale);
+}
+
+#[test]
+fn full_loop_rate_formula_matches_the_brute_force_second_moment_operator() {
+    let m = model(EXAMPLE1_PUBLISHED);
+    let d = design(&m).expect("design");
+    let (q, w) = m.observer.clone().expect("observer");
+    let (n, p) = (d.n, 1);
+    let mm = error_flow(&d, &q, &w);
+    let mut h = DMatrix::zeros(p, n + p);
+    h.view_mut((0, 0), (p, n)).copy_from(&d.h2);
+    let flow = block(&[
+        &[Some(&d.extended_closed_loop), Some(&-(&d.injection * h))],
+        &[None, Some(&mm)],
+    ]);
+    let jump = block_diag(&[&DMatrix::identity(n, n), &jump_reset(n, p)]);
+    for rate in [2.0, 5.0] {
+        let brute = -spectral_abscissa(&second_moment_generator(&flow, &jump, rate)).expect("eig");
+        let formula = exact_rates(&d, &q, &w, rate)
+            .expect("rates")
+            .full_loop_ms_decay_rate;
+        assert!(
+            (brute - formula).abs() < 1e-7,
+            "λ = {rate}: brute {brute}, block formula {formula}"
+        );
+    }
+}
+
+#[test]
+fn exact_second_moment_decays_at_the_exact_rate() {
+    let m = model(EXAMPLE1_PUBLISHED);
+    let d = design(&m).expect("design");
+    let (q, w) = m.observer.clone().expect("observer");
+    let mm = error_flow(&d, &q, &w);
+    let rate = exact_rates(&d, &q, &w, 2.0).expect("rates").ms_decay_rate;
+    let chi0 = nalgebra::DVector::from_fn(d.n + 1, |i, _| 1.0 / (1.0 + i as f64));
+    let traj = second_moment_trajectory(&mm, &jump_reset(d.n, 1), 2.0, &chi0, 0.5, 400)
+        .expect("trajectory");
+    // Over [100, 200] s the dominant mode rules: the log-slope equals −rate.
+    let slope = (traj[400] / traj[200]).ln() / 100.0;
+    assert!((slope + rate).abs() < 2e-3, "slope {slope} vs rate {rate}");
+}
+
+#[test]
+fn automatic_design_of_example1_places_both_decays_and_synthesizes() {
+    let mut m = model(EXAMPLE1);
+    m.internal_model = None;
+    m.stabilizer = None;
+    let d = design(&m).expect("automatic design");
+    assert_eq!(
+        d.internal_model.k,
+        DMatrix::from_row_slice(1, 2, &[1.0, 0.0])
+    );
+    assert_eq!(
+        d.internal_model.g1,
+        DMatrix::from_row_slice(2, 2, &[0.0, 1.0, -1.0, 0.0])
+    );
+    assert!(d.stabilizer.control_decay > m.design.control_decay);
+    assert!(d.stabilizer.estimation_decay > m.design.estimation_decay);
+    // Separation: σ(𝔄_c) = σ(A + B C_ζ) ∪ σ(A − B_ζ C).
+    let want = d
+        .stabilizer
+        .control_decay
+        .min(d.stabilizer.estimation_decay);
+    assert!((d.extended_closed_loop_decay - want).abs() < 1e-6);
+    assert!(d.property1.as_ref().expect("Hurwitz").output_residual < 1e-9);
+    let r = synthesize(&d, 3.0, 0.1, m.margin).expect("runs");
+    assert!(r.feasible && r.verified);
+}
+
+/// A two-input, two-output plant tracking a constant and a sinusoid per channel.
+pub const TWO_OUTPUT: &str = r#"{
+  "plant": {
+    "A": [[-1, 1, 0], [0, 0.5, 1], [0, 0, -2]],
+    "B": [[0, 0], [1, 0], [0, 1]],
+    "E": [[0, 0, 0], [0, 0, 0], [0, 0, 0]],
+    "C": [[1, 0, 0], [0, 0, 1]],
+    "F": [[1, 0, 0], [0, 1, 0]]
+  },
+  "exosystem": { "S": [[0, 1, 0], [-1, 0, 0], [0, 0, 0]] },
+  "sampling": { "rate": 6 },
+  "design": { "control_decay": 0.3, "estimation_decay": 0.5 }
+}"#;
+
+#[test]
+fn automatic_design_works_for_two_inputs_and_two_outputs() {
+    let m = model(TWO_OUTPUT);
+    let d = design(&m).expect("automatic design for m = p = 2");
+    // Minimal polynomial s (s² + 1): three states per channel.
+    assert_eq!(d.internal_model_states(), 6);
+    assert!(d.extended_closed_loop_decay > 0.3 - 1e-9);
+    assert!(d.property1.as_ref().expect("Hurwitz").output_residual < 1e-8);
+    let r = min_rate(&d, 0.05, m.margin, &CancelToken::new()).expect("runs");
+    assert_eq!(r.method, "bisection", "p = 2 has no single-SDP shortcut");
+    let lam = r.sampling_rate_min.expect("reachable");
+    assert!(lam >= r.necessary_sampling_rate);
+    assert!(r.design.verified, "{:?}", r.design.ms_decay_rate);
+}
+
+#[test]
+fn certificate_checks_the_returned_point_by_eigenvalues() {
+    let m = model(EXAMPLE1);
+    let d = design(&m).expect("design");
+    let r = synthesize(&d, 2.0, 0.1, m.margin).expect("runs");
+    let c = r.certificate.expect("certificate");
+    let p1 = DMatrix::from_fn(d.n, d.n, |i, j| r.p1.as_ref().expect("P1")[i][j]);
+    assert!(c.lmi_max_eigenvalue <= -0.5 * m.margin);
+    // P = diag(P1, P2): its smallest eigenvalue is at most P1's.
+    assert!(c.p_min_eigenvalue <= symmetric_eigenvalues(&p1).expect("eig")[0] + 1e-9);
+    assert!(c.condition_number >= 1.0);
+}

@@ -1,0 +1,237 @@
+//! `sporadic-cli`: the headless command line over sporadic-core (contract: docs/scenario.md).
+//! stdout carries one JSON object; stderr carries human messages. Exit status 0 when the
+//! command ran (an infeasible LMI is a result), 2 for invalid input, 1 for an internal
+//! failure. A panic is caught and reported as an internal failure.
+
+use std::io::Write as _;
+use std::path::PathBuf;
+use std::process::ExitCode;
+
+use clap::{Parser, Subcommand};
+use serde_json::{Map, Value, json};
+use sporadic_core::job::{Job, JobOutput, run, solver_identity};
+use sporadic_core::scenario::{Scenario, parse_scenario};
+use sporadic_core::{CancelToken, CoreError};
+
+#[derive(Parser, Debug)]
+#[command(
+    name = "sporadic-cli",
+    version = long_version(),
+    about = "Output regulators for plants sampled at Poisson instants: check, design, verify",
+    long_about = "Output regulators for plants whose output is measured at Poisson-distributed instants \
+                  (Basu, Ferrante, Fiacchini, EJC 2023). Reads a scenario file (JSON, docs/scenario.md) and \
+                  prints one JSON object on stdout. Exit status: 0 ran, 2 invalid input, 1 internal failure."
+)]
+struct Cli {
+    #[command(subcommand)]
+    command: Command,
+}
+
+#[derive(Subcommand, Debug)]
+enum Command {
+    /// Assumptions, dimensions, regulator equations and the extended closed loop.
+    Check { scenario: PathBuf },
+    /// Synthesize Q, W from LMI (23) at (λ, γ) and verify them exactly.
+    Synth {
+        scenario: PathBuf,
+        /// λ, overriding sampling.rate.
+        #[arg(long)]
+        sampling_rate: Option<f64>,
+        /// γ, overriding synthesis.decay_rate.
+        #[arg(long)]
+        decay_rate: Option<f64>,
+    },
+    /// Largest certified γ for λ (bisection).
+    MaxDecay {
+        scenario: PathBuf,
+        #[arg(long)]
+        sampling_rate: Option<f64>,
+    },
+    /// Smallest certified λ for γ.
+    MinRate {
+        scenario: PathBuf,
+        #[arg(long)]
+        decay_rate: f64,
+    },
+    /// λ_min(γ) on a uniform γ grid, ends included.
+    Curve {
+        scenario: PathBuf,
+        #[arg(long)]
+        decay_from: f64,
+        #[arg(long)]
+        decay_to: f64,
+        #[arg(long)]
+        points: usize,
+        /// Worker threads (default: all cores). The answer does not depend on it.
+        #[arg(long)]
+        threads: Option<usize>,
+    },
+    /// Exact verification of the scenario's observer (Q, W).
+    Verify { scenario: PathBuf },
+}
+
+fn long_version() -> String {
+    format!(
+        "{} ({} {})",
+        sporadic_core::VERSION,
+        sporadic_core::sdp::SOLVER_NAME,
+        sporadic_core::sdp::SOLVER_VERSION
+    )
+}
+
+/// Why the command did not produce an answer.
+enum Failure {
+    Input(String),
+    Internal(String),
+}
+
+impl From<CoreError> for Failure {
+    fn from(e: CoreError) -> Self {
+        match e {
+            CoreError::Shape { .. }
+            | CoreError::Invalid { .. }
+            | CoreError::Assumption { .. }
+            | CoreError::Design(_) => Failure::Input(e.to_string()),
+            CoreError::Numerical(_) | CoreError::Solver(_) | CoreError::Cancelled => {
+                Failure::Internal(e.to_string())
+            }
+        }
+    }
+}
+
+fn load(path: &PathBuf) -> Result<Scenario, Failure> {
+    let text = std::fs::read_to_string(path).map_err(|e| {
+        Failure::Input(format!(
+            "{}: cannot read the scenario file: {e}",
+            path.display()
+        ))
+    })?;
+    parse_scenario(&text).map_err(|e| Failure::Input(format!("{}: {e}", path.display())))
+}
+
+fn job_of(command: Command) -> Result<Job, Failure> {
+    Ok(match command {
+        Command::Check { scenario } => Job::Check {
+            scenario: load(&scenario)?,
+        },
+        Command::Synth {
+            scenario,
+            sampling_rate,
+            decay_rate,
+        } => Job::Synthesize {
+            scenario: load(&scenario)?,
+            sampling_rate,
+            decay_rate,
+        },
+        Command::MaxDecay {
+            scenario,
+            sampling_rate,
+        } => Job::MaxDecay {
+            scenario: load(&scenario)?,
+            sampling_rate,
+        },
+        Command::MinRate {
+            scenario,
+            decay_rate,
+        } => Job::MinRate {
+            scenario: load(&scenario)?,
+            decay_rate,
+        },
+        Command::Curve {
+            scenario,
+            decay_from,
+            decay_to,
+            points,
+            threads,
+        } => Job::Curve {
+            scenario: load(&scenario)?,
+            decay_from,
+            decay_to,
+            points,
+            threads,
+        },
+        Command::Verify { scenario } => Job::Verify {
+            scenario: load(&scenario)?,
+        },
+    })
+}
+
+/// The answer object: the report's keys plus `version`, `command` and, where a solver ran, its
+/// name and version.
+fn answer(job: &Job, output: JobOutput) -> Result<Value, Failure> {
+    let (report, used_solver) = match output {
+        JobOutput::Check(r) => (serde_json::to_value(r), false),
+        JobOutput::Synthesis(r) => (serde_json::to_value(r), true),
+        JobOutput::MaxDecay(r) => (serde_json::to_value(r), true),
+        JobOutput::MinRate(r) => (serde_json::to_value(r), true),
+        JobOutput::Curve(r) => (serde_json::to_value(r), true),
+        JobOutput::Verify(r) => (serde_json::to_value(r), false),
+    };
+    let report = report.map_err(|e| Failure::Internal(format!("serializing the answer: {e}")))?;
+    let mut out = Map::new();
+    out.insert("version".into(), json!(sporadic_core::VERSION));
+    out.insert("command".into(), json!(job.name()));
+    if let Some(name) = &job.scenario().name {
+        out.insert("scenario".into(), json!(name));
+    }
+    if let Value::Object(fields) = report {
+        for (k, v) in fields {
+            out.insert(k, v);
+        }
+    }
+    if used_solver && !out.contains_key("solver") {
+        out.insert("solver".into(), json!(solver_identity()));
+    }
+    Ok(Value::Object(out))
+}
+
+fn execute(cli: Cli) -> Result<Value, Failure> {
+    let job = job_of(cli.command)?;
+    let cancel = CancelToken::new();
+    let mut progress = |p: sporadic_core::synthesis::Progress| {
+        eprintln!("[{:3.0}%] {}", p.fraction * 100.0, p.message);
+    };
+    let output = run(&job, &cancel, &mut progress)?;
+    answer(&job, output)
+}
+
+fn main() -> ExitCode {
+    let cli = match Cli::try_parse() {
+        Ok(cli) => cli,
+        Err(e) => {
+            // --help and --version are answers; anything else is a usage error (exit 2).
+            let code = if e.use_stderr() { 2 } else { 0 };
+            let _ = e.print();
+            return ExitCode::from(code);
+        }
+    };
+    let result = std::panic::catch_unwind(|| execute(cli));
+    match result {
+        Ok(Ok(value)) => {
+            let mut stdout = std::io::stdout().lock();
+            match serde_json::to_writer(&mut stdout, &value)
+                .and_then(|_| writeln!(stdout).map_err(serde_json::Error::io))
+            {
+                Ok(()) => ExitCode::SUCCESS,
+                Err(e) => {
+                    eprintln!("error: writing the answer: {e}");
+                    ExitCode::from(1)
+                }
+            }
+        }
+        Ok(Err(Failure::Input(msg))) => {
+            eprintln!("error: {msg}");
+            ExitCode::from(2)
+        }
+        Ok(Err(Failure::Internal(msg))) => {
+            eprintln!("internal error: {msg}");
+            ExitCode::from(1)
+        }
+        Err(_) => {
+            eprintln!(
+                "internal error: the computation panicked (a bug; please report it with the scenario)"
+            );
+            ExitCode::from(1)
+        }
+    }
+}

@@ -151,33 +151,48 @@ fn product_into<T: RealField + Copy>(
     c: &mut [T],
     ldc: usize,
 ) {
-    let b_at = |p: usize, j: usize| match tb {
-        Trans::No => b[j * ldb + p],
-        Trans::Yes => b[p * ldb + j],
-    };
     for j in 0..n {
         let cj = &mut c[j * ldc..j * ldc + m];
         scale(cj, beta);
         if k == 0 || alpha == T::zero() {
             continue;
         }
-        match ta {
-            Trans::No => {
+        match (ta, tb) {
+            // C[:, j] += α A[:, p] B(p, j): axpy on contiguous columns.
+            (Trans::No, _) => {
                 for p in 0..k {
-                    let t = alpha * b_at(p, j);
+                    let bpj = if tb == Trans::No {
+                        b[j * ldb + p]
+                    } else {
+                        b[p * ldb + j]
+                    };
+                    let t = alpha * bpj;
                     if t != T::zero() {
                         let ap = &a[p * lda..p * lda + m];
                         cj.iter_mut().zip(ap).for_each(|(ci, &x)| *ci += t * x);
                     }
                 }
             }
-            Trans::Yes => {
+            // C(i, j) += α A[:, i] · B[:, j]: dot products of contiguous columns.
+            (Trans::Yes, Trans::No) => {
+                let bj = &b[j * ldb..j * ldb + k];
                 for (i, ci) in cj.iter_mut().enumerate() {
                     let ai = &a[i * lda..i * lda + k];
-                    let mut acc = T::zero();
-                    for (p, &x) in ai.iter().enumerate() {
-                        acc += x * b_at(p, j);
-                    }
+                    let acc = ai
+                        .iter()
+                        .zip(bj)
+                        .fold(T::zero(), |acc, (&x, &y)| acc + x * y);
+                    *ci += alpha * acc;
+                }
+            }
+            // C(i, j) += α Σ_p A(p, i) B(j, p).
+            (Trans::Yes, Trans::Yes) => {
+                for (i, ci) in cj.iter_mut().enumerate() {
+                    let ai = &a[i * lda..i * lda + k];
+                    let acc = ai
+                        .iter()
+                        .enumerate()
+                        .fold(T::zero(), |acc, (p, &x)| acc + x * b[p * ldb + j]);
                     *ci += alpha * acc;
                 }
             }

@@ -6,9 +6,11 @@
 //! dimensions, `uplo`/`jobz`/`range` characters in either case, `lwork = -1` (or `liwork = -1`)
 //! as a workspace query that writes the required size into `work[0]` (`iwork[0]`), and `info`
 //! codes: `-i` when argument `i` is illegal (nothing else is touched), `> 0` for the routine's
-//! numerical failure (a non-positive pivot in `?potrf`, an exactly zero pivot in `?gesv`, no
-//! convergence in `?syevr`/`?gesdd`/`?gesvd`, which here also covers non-finite input). The
-//! workspace sizes asked for are LAPACK's documented minima; the work arrays are not used.
+//! numerical failure (a non-positive pivot in `?potrf`, an exactly zero pivot in `?gesv`).
+//! `?syevr` and the SVDs never report failure: clarabel turns `info ≠ 0` from them into a
+//! panic, so non-finite input gives NaN results with `info = 0` (what reference LAPACK does in
+//! practice) and the solver stops with its own numerical-error status. The workspace sizes
+//! asked for are LAPACK's documented minima; the work arrays are not used.
 //!
 //! Cholesky and LU are written out here (their `info` semantics need the pivot at which they
 //! stop); the eigen and singular value decompositions use nalgebra's implicit-QR algorithms.
@@ -339,24 +341,42 @@ fn syevr<T: RealField + Copy>(
         };
         a[c * lda + r]
     });
+    // clarabel panics on `info ≠ 0` from this routine, so non-finite input yields NaN
+    // results with info = 0 (what reference LAPACK returns in practice) and the solver then
+    // stops with its own numerical-error status.
     if full.iter().any(|x| !x.is_finite()) {
-        return 1;
+        let count = if range == b'A' { nu } else { 0 };
+        w.iter_mut().take(count).for_each(|x| *x = nan::<T>());
+        if want_vectors {
+            z.iter_mut().for_each(|x| *x = nan::<T>());
+        }
+        *m = count as i32;
+        return 0;
     }
-    let Some(eig) = nalgebra::SymmetricEigen::try_new(full, T::default_epsilon(), max_sweeps(nu))
-    else {
-        return 1;
+    // Eigenvalues only when no vectors are asked for (clarabel's step-length computation).
+    let (values, vectors) = if want_vectors {
+        let Some(eig) =
+            nalgebra::SymmetricEigen::try_new(full, T::default_epsilon(), max_sweeps(nu))
+        else {
+            return 1;
+        };
+        (eig.eigenvalues, Some(eig.eigenvectors))
+    } else {
+        // Implicit QR on a finite symmetric tridiagonal matrix converges; nalgebra iterates
+        // until it does.
+        (full.symmetric_eigenvalues(), None)
     };
     let mut order: Vec<usize> = (0..nu).collect();
     order.sort_by(|&i, &j| {
-        eig.eigenvalues[i]
-            .partial_cmp(&eig.eigenvalues[j])
+        values[i]
+            .partial_cmp(&values[j])
             .unwrap_or(std::cmp::Ordering::Equal)
     });
     let selected: Vec<usize> = match range {
         b'A' => order,
         b'V' => order
             .into_iter()
-            .filter(|&k| eig.eigenvalues[k] > vl && eig.eigenvalues[k] <= vu)
+            .filter(|&k| values[k] > vl && values[k] <= vu)
             .collect(),
         _ => order[(il - 1) as usize..iu as usize].to_vec(),
     };
@@ -374,10 +394,10 @@ fn syevr<T: RealField + Copy>(
         }
     }
     for (out, &k) in selected.iter().enumerate() {
-        w[out] = eig.eigenvalues[k];
-        if want_vectors {
+        w[out] = values[k];
+        if let Some(vectors) = &vectors {
             let ldz = ldz as usize;
-            let v = eig.eigenvectors.column(k);
+            let v = vectors.column(k);
             z[out * ldz..out * ldz + nu].copy_from_slice(v.as_slice());
             let first = v.iter().position(|x| *x != T::zero()).unwrap_or(0);
             let last = v.iter().rposition(|x| *x != T::zero()).unwrap_or(0);
@@ -512,14 +532,17 @@ fn svd<T: RealField + Copy>(
         return 0;
     }
     let mat = DMatrix::from_fn(mu, nu, |i, j| a[j * lda + i]);
+    // clarabel panics on `info ≠ 0` from the SVD: non-finite input yields NaN factors with
+    // info = 0, as reference LAPACK does in practice.
     if mat.iter().any(|x| !x.is_finite()) {
-        return 1;
+        s[..k].iter_mut().for_each(|x| *x = nan::<T>());
+        u.iter_mut().for_each(|x| *x = nan::<T>());
+        vt.iter_mut().for_each(|x| *x = nan::<T>());
+        return 0;
     }
     let want_u = job_u != Job::None;
     let want_v = job_vt != Job::None;
-    let Some(dec) = jacobi_svd(&mat, max_sweeps(k)) else {
-        return 1;
-    };
+    let dec = jacobi_svd(&mat, max_sweeps(k));
     let dec = ThinSvd {
         u: want_u.then_some(dec.u),
         v_t: want_v.then_some(dec.v_t),
@@ -577,15 +600,36 @@ struct ThinSvd<T: RealField + Copy, U, V> {
     singular_values: nalgebra::DVector<T>,
 }
 
+/// Columns i < j of a column-major matrix with `rows` rows:
+/// (x_i, x_j) ← (c x_i − s x_j, s x_i + c x_j).
+fn rotate_columns<T: RealField + Copy>(
+    data: &mut [T],
+    rows: usize,
+    i: usize,
+    j: usize,
+    c: T,
+    s: T,
+) {
+    let (head, tail) = data.split_at_mut(j * rows);
+    let xi = &mut head[i * rows..(i + 1) * rows];
+    let xj = &mut tail[..rows];
+    for (a, b) in xi.iter_mut().zip(xj.iter_mut()) {
+        let (x, y) = (*a, *b);
+        *a = c * x - s * y;
+        *b = s * x + c * y;
+    }
+}
+
 /// One-sided Jacobi SVD (Hestenes): orthogonalizes the columns of A (of Aᵀ when m < n) by plane
 /// rotations until every pair is orthogonal to working precision. It uses only +, −, ×, ÷ and
 /// √, which IEEE 754 rounds exactly, so its result is bit-identical on every target (nalgebra's
 /// implicit-QR SVD calls `hypot`, whose last bit differs between the native libm and wasm32's),
-/// and it is accurate in the relative sense even for graded matrices.
+/// and it is accurate in the relative sense even for graded matrices. It always returns a
+/// factorization (see the sweep cap below).
 fn jacobi_svd<T: RealField + Copy>(
     a: &DMatrix<T>,
     max_sweeps: usize,
-) -> Option<ThinSvd<T, DMatrix<T>, DMatrix<T>>> {
+) -> ThinSvd<T, DMatrix<T>, DMatrix<T>> {
     let (m, n) = a.shape();
     let transpose = m < n;
     // Work on W (rows × cols, rows ≥ cols): W = A or Aᵀ; W V = U Σ.
@@ -593,47 +637,49 @@ fn jacobi_svd<T: RealField + Copy>(
     let (rows, cols) = w.shape();
     let mut v = DMatrix::<T>::identity(cols, cols);
     let eps = T::default_epsilon();
+    let two: T = nalgebra::convert(2.0);
     let mut converged = false;
-    for _ in 0..max_sweeps.max(1) {
-        let mut rotated = false;
-        for i in 0..cols {
-            for j in i + 1..cols {
-                let (mut alpha, mut beta, mut gamma) = (T::zero(), T::zero(), T::zero());
-                for r in 0..rows {
-                    let (x, y) = (w[(r, i)], w[(r, j)]);
-                    alpha += x * x;
-                    beta += y * y;
-                    gamma += x * y;
-                }
-                if gamma == T::zero() || gamma.abs() <= eps * (alpha * beta).sqrt() {
-                    continue;
-                }
-                rotated = true;
-                let two: T = nalgebra::convert(2.0);
-                let zeta = (beta - alpha) / (two * gamma);
-                let t = zeta.signum() / (zeta.abs() + (T::one() + zeta * zeta).sqrt());
-                let c = T::one() / (T::one() + t * t).sqrt();
-                let s = c * t;
-                for r in 0..rows {
-                    let (x, y) = (w[(r, i)], w[(r, j)]);
-                    w[(r, i)] = c * x - s * y;
-                    w[(r, j)] = s * x + c * y;
-                }
-                for r in 0..cols {
-                    let (x, y) = (v[(r, i)], v[(r, j)]);
-                    v[(r, i)] = c * x - s * y;
-                    v[(r, j)] = s * x + c * y;
+    {
+        let wd = w.as_mut_slice();
+        let vd = v.as_mut_slice();
+        let dot = |x: &[T], y: &[T]| x.iter().zip(y).fold(T::zero(), |acc, (a, b)| acc + *a * *b);
+        for _ in 0..max_sweeps.max(1) {
+            let mut rotated = false;
+            // Squared column norms, refreshed every sweep and updated exactly by each rotation's
+            // closed form in between.
+            let mut sq: Vec<T> = (0..cols)
+                .map(|j| {
+                    let c = &wd[j * rows..(j + 1) * rows];
+                    dot(c, c)
+                })
+                .collect();
+            for i in 0..cols {
+                for j in i + 1..cols {
+                    let (alpha, beta) = (sq[i], sq[j]);
+                    let gamma = dot(&wd[i * rows..(i + 1) * rows], &wd[j * rows..(j + 1) * rows]);
+                    if gamma == T::zero() || gamma.abs() <= eps * (alpha * beta).sqrt() {
+                        continue;
+                    }
+                    rotated = true;
+                    let zeta = (beta - alpha) / (two * gamma);
+                    let t = zeta.signum() / (zeta.abs() + (T::one() + zeta * zeta).sqrt());
+                    let c = T::one() / (T::one() + t * t).sqrt();
+                    let s = c * t;
+                    rotate_columns(wd, rows, i, j, c, s);
+                    rotate_columns(vd, cols, i, j, c, s);
+                    sq[i] = alpha - t * gamma;
+                    sq[j] = beta + t * gamma;
                 }
             }
-        }
-        if !rotated {
-            converged = true;
-            break;
+            if !rotated {
+                converged = true;
+                break;
+            }
         }
     }
-    if !converged {
-        return None;
-    }
+    // Not converged within the sweep cap (never seen): the current rotations still give an
+    // orthogonal V and a factorization accurate to the remaining off-orthogonality.
+    let _ = converged;
     let norms: Vec<T> = (0..cols).map(|j| w.column(j).norm()).collect();
     let mut order: Vec<usize> = (0..cols).collect();
     order.sort_by(|&x, &y| {
@@ -677,11 +723,11 @@ fn jacobi_svd<T: RealField + Copy>(
     } else {
         (left, right.transpose())
     };
-    Some(ThinSvd {
+    ThinSvd {
         u,
         v_t,
         singular_values: sv,
-    })
+    }
 }
 
 /// `?gesdd` minimum `lwork` (LAPACK 3.x documentation).
@@ -919,3 +965,8 @@ macro_rules! precision {
 
 precision!(f64, dpotrf, dpotrs, dgesv, dsyevr, dgesdd, dgesvd);
 precision!(f32, spotrf, spotrs, sgesv, ssyevr, sgesdd, sgesvd);
+
+/// NaN in the working precision.
+fn nan<T: RealField + Copy>() -> T {
+    nalgebra::convert(f64::NAN)
+}

@@ -665,3 +665,51 @@ fn single_precision_routines_exist_and_work() {
     assert_eq!(info, 0);
     assert!((w[0] - 1.0).abs() < 1e-6 && (w[1] - 3.0).abs() < 1e-6);
 }
+
+#[test]
+fn non_finite_input_gives_nan_results_with_info_zero_never_a_failure_code() {
+    // clarabel panics on info ≠ 0 from syevr and gesdd; NaN results let it stop cleanly.
+    let mut a = vec![1.0, f64::NAN, f64::NAN, 2.0];
+    let (mut m, mut w, mut z, mut isuppz, mut info) =
+        (0, vec![0.0; 2], vec![0.0; 4], vec![0; 4], -7);
+    let (mut work, mut iwork) = (vec![0.0; 52], vec![0; 20]);
+    unsafe {
+        dsyevr(
+            b'N',
+            b'A',
+            b'U',
+            2,
+            &mut a,
+            2,
+            0.0,
+            0.0,
+            0,
+            0,
+            -1.0,
+            &mut m,
+            &mut w,
+            &mut z,
+            2,
+            &mut isuppz,
+            &mut work,
+            52,
+            &mut iwork,
+            20,
+            &mut info,
+        )
+    };
+    assert_eq!(info, 0);
+    assert!(w.iter().all(|x| x.is_nan()));
+    let (mut s, mut u, mut vt) = (vec![0.0; 2], vec![0.0; 4], vec![0.0; 4]);
+    let mut a = vec![1.0, f64::INFINITY, 0.0, 2.0];
+    let mut work = vec![0.0; 64];
+    let mut iwork = vec![0; 16];
+    unsafe {
+        dgesdd(
+            b'S', 2, 2, &mut a, 2, &mut s, &mut u, 2, &mut vt, 2, &mut work, 64, &mut iwork,
+            &mut info,
+        )
+    };
+    assert_eq!(info, 0);
+    assert!(s.iter().all(|x| x.is_nan()));
+}

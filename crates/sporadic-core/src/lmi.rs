@@ -257,6 +257,7 @@ pub struct ObserverLmi {
     p2_minus_identity: AffineSymMap,
     trace: Vec<f64>,
     objective: LmiObjective,
+    options: crate::sdp::SolverOptions,
     /// max Re eig 𝔄.
     pub extended_abscissa: f64,
 }
@@ -317,8 +318,15 @@ impl ObserverLmi {
             p2_minus_identity,
             trace,
             objective: LmiObjective::Feasibility,
+            options: crate::sdp::SolverOptions::default(),
             extended_abscissa: design.extended_abscissa,
         }
+    }
+
+    /// The same LMI solved with other solver options.
+    pub fn with_options(mut self, options: crate::sdp::SolverOptions) -> Self {
+        self.options = options;
+        self
     }
 
     /// The same LMI with another objective.
@@ -334,6 +342,17 @@ impl ObserverLmi {
 
     /// Feasibility SDP at (γ, λ) with margin ε, and the eigenvalue check of its point.
     pub fn solve(&self, sampling_rate: f64, decay_rate: f64, margin: f64) -> Result<LmiAttempt> {
+        self.solve_with_options(sampling_rate, decay_rate, margin, &self.options)
+    }
+
+    /// [`Self::solve`] with explicit solver options.
+    pub fn solve_with_options(
+        &self,
+        sampling_rate: f64,
+        decay_rate: f64,
+        margin: f64,
+        options: &crate::sdp::SolverOptions,
+    ) -> Result<LmiAttempt> {
         let d = self.layout.n + self.layout.p;
         let mut problem = SdpProblem::new(self.layout.len());
         if self.objective == LmiObjective::MinTrace {
@@ -349,7 +368,7 @@ impl ObserverLmi {
         problem.add_psd(neg_lmi);
         problem.add_psd(self.p1_minus_identity.clone());
         problem.add_psd(self.p2_minus_identity.clone());
-        let solution = problem.solve()?;
+        let solution = problem.solve_with(options)?;
         Ok(self.check_point(
             &solution.x,
             solution.report,
@@ -436,7 +455,7 @@ impl ObserverLmi {
             sym_from_vars(x, 0, n)
         });
         problem.add_psd(p1);
-        let solution = problem.solve()?;
+        let solution = problem.solve_with(&self.options)?;
         let value = solution
             .x
             .get(lambda_var)

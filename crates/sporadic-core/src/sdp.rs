@@ -164,6 +164,28 @@ fn sparse(dense: &[f64]) -> Vec<(usize, f64)> {
         .collect()
 }
 
+/// The clarabel settings this crate exposes (the rest stay at clarabel's defaults).
+#[derive(Clone, Debug, PartialEq)]
+pub struct SolverOptions {
+    pub chordal_decomposition: bool,
+    pub presolve: bool,
+    pub iterative_refinement: bool,
+    pub equilibrate: bool,
+    pub max_iter: u32,
+}
+
+impl Default for SolverOptions {
+    fn default() -> Self {
+        Self {
+            chordal_decomposition: true,
+            presolve: true,
+            iterative_refinement: true,
+            equilibrate: true,
+            max_iter: 200,
+        }
+    }
+}
+
 /// A linear row `aᵀx` with a right-hand side.
 #[derive(Clone, Debug)]
 struct LinearRow {
@@ -251,6 +273,11 @@ impl SdpProblem {
 
     /// Solves with clarabel's default tolerances (1e-8), silently.
     pub fn solve(&self) -> Result<SdpSolution, CoreError> {
+        self.solve_with(&SolverOptions::default())
+    }
+
+    /// Solves with the given solver options.
+    pub fn solve_with(&self, options: &SolverOptions) -> Result<SdpSolution, CoreError> {
         let n = self.n_vars;
         // Rows in cone order: zero cone, nonnegative cone, then one PSD triangle per block.
         let mut cols: Vec<Vec<(usize, f64)>> = vec![Vec::new(); n];
@@ -310,6 +337,11 @@ impl SdpProblem {
         let p = CscMatrix::zeros((n, n));
         let settings = DefaultSettingsBuilder::default()
             .verbose(false)
+            .chordal_decomposition_enable(options.chordal_decomposition)
+            .presolve_enable(options.presolve)
+            .iterative_refinement_enable(options.iterative_refinement)
+            .equilibrate_enable(options.equilibrate)
+            .max_iter(options.max_iter)
             .build()
             .map_err(|e| CoreError::Solver(format!("settings: {e}")))?;
         let mut solver = DefaultSolver::new(&p, &self.objective, &a, &b, &cones, settings)

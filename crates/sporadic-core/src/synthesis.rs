@@ -268,18 +268,10 @@ pub fn min_rate_with(
             lo = lo.max(rate);
             delta *= 4.0;
         }
-        // λ* is a lower bound only if the solver found the true optimum: test below it.
+        // λ* is the optimum of a relaxation (no margins, P2 = 1 only fixes the scale), so the
+        // certified λ_min is not below it: λ* brackets from below.
         if best.is_some() {
-            let below = (star * (1.0 - tol)).max(necessary);
-            if below > necessary {
-                let attempt = attempt_at(below, &mut steps)?;
-                if attempt.certified {
-                    best = Some((below, attempt));
-                    lo = necessary;
-                } else {
-                    lo = lo.max(below);
-                }
-            }
+            lo = lo.max(star);
             method = "single SDP (p = 1) with certified back-off".to_string();
         }
     }

@@ -35,30 +35,30 @@ enum Command {
     Synth {
         scenario: PathBuf,
         /// λ, overriding sampling.rate.
-        #[arg(long)]
+        #[arg(long, allow_negative_numbers = true)]
         sampling_rate: Option<f64>,
         /// γ, overriding synthesis.decay_rate.
-        #[arg(long)]
+        #[arg(long, allow_negative_numbers = true)]
         decay_rate: Option<f64>,
     },
     /// Largest certified γ for λ (bisection).
     MaxDecay {
         scenario: PathBuf,
-        #[arg(long)]
+        #[arg(long, allow_negative_numbers = true)]
         sampling_rate: Option<f64>,
     },
     /// Smallest certified λ for γ.
     MinRate {
         scenario: PathBuf,
-        #[arg(long)]
+        #[arg(long, allow_negative_numbers = true)]
         decay_rate: f64,
     },
     /// λ_min(γ) on a uniform γ grid, ends included.
     Curve {
         scenario: PathBuf,
-        #[arg(long)]
+        #[arg(long, allow_negative_numbers = true)]
         decay_from: f64,
-        #[arg(long)]
+        #[arg(long, allow_negative_numbers = true)]
         decay_to: f64,
         #[arg(long)]
         points: usize,

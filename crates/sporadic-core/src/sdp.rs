@@ -346,7 +346,10 @@ impl SdpProblem {
             .map_err(|e| CoreError::Solver(format!("settings: {e}")))?;
         let mut solver = DefaultSolver::new(&p, &self.objective, &a, &b, &cones, settings)
             .map_err(|e| CoreError::Solver(format!("problem setup: {e:?}")))?;
-        solver.solve();
+        // clarabel asserts on some internal failures; natively such a panic becomes an error
+        // (on wasm32 panics abort, which the app's runner reports as a dead worker).
+        std::panic::catch_unwind(std::panic::AssertUnwindSafe(|| solver.solve()))
+            .map_err(|_| CoreError::Solver("clarabel panicked inside its iteration".into()))?;
         let sol = &solver.solution;
         let report = SolverReport {
             solver: SOLVER_NAME.to_string(),
@@ -372,6 +375,19 @@ fn status_name(s: SolverStatus) -> String {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn reported_solver_version_is_the_one_in_cargo_lock() {
+        let lock = include_str!("../../../Cargo.lock");
+        let entry = lock
+            .split("[[package]]")
+            .find(|p| p.contains("name = \"clarabel\""))
+            .expect("clarabel in lock");
+        assert!(
+            entry.contains(&format!("version = \"{SOLVER_VERSION}\"")),
+            "{entry}"
+        );
+    }
 
     #[test]
     fn svec_round_trips_through_evaluate() {

@@ -11,6 +11,7 @@ use clap::{Parser, Subcommand};
 use serde_json::{Map, Value, json};
 use sporadic_core::job::{Job, JobOutput, run, solver_identity};
 use sporadic_core::scenario::{Scenario, parse_scenario};
+use sporadic_core::simulate::{SimulationOverrides, SimulationReport};
 use sporadic_core::{CancelToken, CoreError};
 
 #[derive(Parser, Debug)]
@@ -68,6 +69,35 @@ enum Command {
     },
     /// Exact verification of the scenario's observer (Q, W).
     Verify { scenario: PathBuf },
+    /// Monte-Carlo of the sampled closed loop, exact between samples.
+    Simulate {
+        scenario: PathBuf,
+        #[arg(long)]
+        paths: Option<usize>,
+        #[arg(long, allow_negative_numbers = true)]
+        horizon: Option<f64>,
+        #[arg(long)]
+        seed: Option<u64>,
+        #[arg(long, allow_negative_numbers = true)]
+        step: Option<f64>,
+        /// poisson (the theory), periodic, uniform, erlang, pareto.
+        #[arg(long, value_parser = ["poisson", "periodic", "uniform", "erlang", "pareto"])]
+        process: Option<String>,
+        /// Erlang k or Pareto α.
+        #[arg(long, allow_negative_numbers = true)]
+        shape: Option<f64>,
+        /// Also run the zero-order-hold baseline on the same sampling sequences.
+        #[arg(long, value_parser = ["zoh", "none"])]
+        baseline: Option<String>,
+        /// Worker threads (default: all cores). The answer does not depend on it.
+        #[arg(long)]
+        threads: Option<usize>,
+        /// Paths whose full trajectories are returned (default 5).
+        #[arg(long)]
+        displayed_paths: Option<usize>,
+        #[arg(long, default_value = "json", value_parser = ["json", "csv"])]
+        format: String,
+    },
 }
 
 fn long_version() -> String {
@@ -153,6 +183,44 @@ fn job_of(command: Command) -> Result<Job, Failure> {
         Command::Verify { scenario } => Job::Verify {
             scenario: load(&scenario)?,
         },
+        Command::Simulate {
+            scenario,
+            paths,
+            horizon,
+            seed,
+            step,
+            process,
+            shape,
+            baseline,
+            threads,
+            displayed_paths,
+            ..
+        } => {
+            // clap has already restricted both to their documented values.
+            let process = process
+                .map(|k| serde_json::from_value(Value::String(k)))
+                .transpose()
+                .map_err(|e| Failure::Input(format!("--process: {e}")))?;
+            let baseline = baseline
+                .map(|k| serde_json::from_value(Value::String(k)))
+                .transpose()
+                .map_err(|e| Failure::Input(format!("--baseline: {e}")))?;
+            let overrides = SimulationOverrides {
+                paths,
+                horizon,
+                seed,
+                step,
+                process,
+                shape,
+                baseline,
+                threads,
+                displayed_paths,
+            };
+            Job::Simulate {
+                scenario: load(&scenario)?,
+                overrides,
+            }
+        }
     })
 }
 
@@ -166,6 +234,7 @@ fn answer(job: &Job, output: JobOutput) -> Result<Value, Failure> {
         JobOutput::MinRate(r) => (serde_json::to_value(r), true),
         JobOutput::Curve(r) => (serde_json::to_value(r), true),
         JobOutput::Verify(r) => (serde_json::to_value(r), false),
+        JobOutput::Simulation(r) => (serde_json::to_value(r), false),
     };
     let report = report.map_err(|e| Failure::Internal(format!("serializing the answer: {e}")))?;
     let mut out = Map::new();
@@ -185,14 +254,55 @@ fn answer(job: &Job, output: JobOutput) -> Result<Value, Failure> {
     Ok(Value::Object(out))
 }
 
-fn execute(cli: Cli) -> Result<Value, Failure> {
+/// CSV of a simulation: one row per grid time; per component i the columns mean_e_p_i,
+/// exact_mean_e_p_i, p05_i, p50_i, p95_i (an empty cell where the exact mean is undefined).
+fn simulation_csv(r: &SimulationReport) -> String {
+    let stats = &r.observer.statistics;
+    let p = stats.mean_e_p.first().map_or(0, Vec::len);
+    let mut out = String::from("time");
+    for i in 0..p {
+        for c in ["mean_e_p", "exact_mean_e_p", "p05", "p50", "p95"] {
+            out.push_str(&format!(",{c}_{i}"));
+        }
+    }
+    out.push('\n');
+    for (k, t) in r.time.iter().enumerate() {
+        out.push_str(&format!("{t}"));
+        for i in 0..p {
+            let exact = r
+                .observer
+                .exact_mean_e_p
+                .as_ref()
+                .map_or(String::new(), |e| e[k][i].to_string());
+            let q = &stats.quantiles;
+            out.push_str(&format!(
+                ",{},{exact},{},{},{}",
+                stats.mean_e_p[k][i], q.p05[k][i], q.p50[k][i], q.p95[k][i]
+            ));
+        }
+        out.push('\n');
+    }
+    out
+}
+
+/// What the command prints on stdout.
+enum Answer {
+    Json(Value),
+    Text(String),
+}
+
+fn execute(cli: Cli) -> Result<Answer, Failure> {
+    let csv = matches!(&cli.command, Command::Simulate { format, .. } if format == "csv");
     let job = job_of(cli.command)?;
     let cancel = CancelToken::new();
     let mut progress = |p: sporadic_core::synthesis::Progress| {
         eprintln!("[{:3.0}%] {}", p.fraction * 100.0, p.message);
     };
     let output = run(&job, &cancel, &mut progress)?;
-    answer(&job, output)
+    if let (true, JobOutput::Simulation(r)) = (csv, &output) {
+        return Ok(Answer::Text(simulation_csv(r)));
+    }
+    answer(&job, output).map(Answer::Json)
 }
 
 fn main() -> ExitCode {
@@ -207,11 +317,15 @@ fn main() -> ExitCode {
     };
     let result = std::panic::catch_unwind(|| execute(cli));
     match result {
-        Ok(Ok(value)) => {
+        Ok(Ok(answer)) => {
             let mut stdout = std::io::stdout().lock();
-            match serde_json::to_writer(&mut stdout, &value)
-                .and_then(|_| writeln!(stdout).map_err(serde_json::Error::io))
-            {
+            let written = match answer {
+                Answer::Json(value) => serde_json::to_writer(&mut stdout, &value)
+                    .map_err(std::io::Error::from)
+                    .and_then(|_| writeln!(stdout)),
+                Answer::Text(text) => stdout.write_all(text.as_bytes()),
+            };
+            match written {
                 Ok(()) => ExitCode::SUCCESS,
                 Err(e) => {
                     eprintln!("error: writing the answer: {e}");

@@ -139,12 +139,7 @@ fn curve_does_not_depend_on_the_thread_count() {
     };
     let one = cli().args(args("1")).output().expect("runs");
     let two = cli().args(args("2")).output().expect("runs");
-    let strip = |o: &std::process::Output| {
-        let mut v: Value = serde_json::from_slice(&o.stdout).expect("json");
-        v.as_object_mut().expect("object").remove("threads");
-        v
-    };
-    assert_eq!(strip(&one), strip(&two));
+    assert_eq!(one.stdout, two.stdout, "byte-identical answers");
 }
 
 #[test]
@@ -211,4 +206,107 @@ fn synth_without_a_decay_rate_names_synthesis_decay_rate() {
     let (code, _, err) = run(&["synth", path.to_str().expect("path")]);
     assert_eq!(code, 2);
     assert!(err.contains("synthesis.decay_rate"), "{err}");
+}
+
+#[test]
+fn simulate_answers_json_with_the_documented_keys_and_csv() {
+    let (code, v, _) = run(&[
+        "simulate",
+        &preset("example1-published"),
+        "--paths",
+        "16",
+        "--horizon",
+        "2",
+        "--baseline",
+        "zoh",
+        "--threads",
+        "2",
+    ]);
+    assert_eq!(code, 0);
+    for key in [
+        "time",
+        "mean_e_p",
+        "exact_mean_e_p",
+        "stderr_e_p",
+        "quantiles",
+        "ms_chi_tilde_mc",
+        "ms_chi_tilde_exact",
+        "sample_times",
+        "max_gap",
+        "paths",
+        "seed",
+        "process",
+        "baseline",
+        "version",
+    ] {
+        assert!(!v[key].is_null(), "missing {key}");
+    }
+    assert_eq!(v["time"].as_array().expect("grid").len(), 201);
+    assert_eq!(v["paths"], 16);
+    assert!(v["baseline"]["mean_e_p"].is_array());
+    for q in ["p05", "p50", "p95"] {
+        assert_eq!(v["quantiles"][q].as_array().expect("quantile").len(), 201);
+    }
+    let out = cli()
+        .args([
+            "simulate",
+            &preset("example1-published"),
+            "--paths",
+            "8",
+            "--horizon",
+            "1",
+            "--format",
+            "csv",
+        ])
+        .output()
+        .expect("runs");
+    assert_eq!(out.status.code(), Some(0));
+    let text = String::from_utf8_lossy(&out.stdout);
+    let mut lines = text.lines();
+    assert_eq!(
+        lines.next(),
+        Some("time,mean_e_p_0,exact_mean_e_p_0,p05_0,p50_0,p95_0")
+    );
+    assert_eq!(lines.count(), 101);
+}
+
+#[test]
+fn simulate_output_does_not_depend_on_threads_and_non_poisson_is_flagged() {
+    let base = |t: &str| {
+        cli()
+            .args([
+                "simulate",
+                &preset("example1-published"),
+                "--paths",
+                "40",
+                "--horizon",
+                "2",
+                "--threads",
+                t,
+            ])
+            .output()
+            .expect("runs")
+    };
+    assert_eq!(base("1").stdout, base("2").stdout);
+    let (code, v, _) = run(&[
+        "simulate",
+        &preset("example1-published"),
+        "--paths",
+        "4",
+        "--horizon",
+        "1",
+        "--process",
+        "erlang",
+        "--shape",
+        "2",
+    ]);
+    assert_eq!(code, 0);
+    assert_eq!(v["outside_theory"], true);
+    assert!(v["exact_mean_e_p"].is_null() && v["ms_chi_tilde_exact"].is_null());
+    let (code, _, err) = run(&["simulate", &preset("example1-published"), "--paths", "0"]);
+    assert_eq!(code, 2);
+    assert!(err.contains("simulation.paths"), "{err}");
+    let (code, _, err) = run(&["simulate", &preset("example1-published"), "--step", "-0.01"]);
+    assert_eq!(code, 2);
+    assert!(err.contains("simulation.step"), "{err}");
 }

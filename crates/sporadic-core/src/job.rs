@@ -13,6 +13,7 @@ use crate::error::{CoreError, Result};
 use crate::moments::{MomentTrajectories, exact_rates, exact_trajectories};
 use crate::scenario::{Model, Scenario, SimulationSpec, positive, vector};
 use crate::sdp::{SOLVER_NAME, SOLVER_VERSION};
+use crate::simulate::{SimulationOverrides, SimulationReport, simulate};
 use crate::synthesis::{
     CurveReport, DecayGrid, MaxDecayReport, MinRateReport, Progress, SynthesisReport, curve,
     max_decay, min_rate, synthesize,
@@ -54,6 +55,12 @@ pub enum Job {
     },
     /// Exact verification of the scenario's `observer`.
     Verify { scenario: Scenario },
+    /// Monte-Carlo of the closed loop (the scenario's observer, or one synthesized).
+    Simulate {
+        scenario: Scenario,
+        #[serde(default)]
+        overrides: SimulationOverrides,
+    },
 }
 
 impl Job {
@@ -64,7 +71,8 @@ impl Job {
             | Job::MaxDecay { scenario, .. }
             | Job::MinRate { scenario, .. }
             | Job::Curve { scenario, .. }
-            | Job::Verify { scenario } => scenario,
+            | Job::Verify { scenario }
+            | Job::Simulate { scenario, .. } => scenario,
         }
     }
 
@@ -77,6 +85,7 @@ impl Job {
             Job::MinRate { .. } => "min-rate",
             Job::Curve { .. } => "curve",
             Job::Verify { .. } => "verify",
+            Job::Simulate { .. } => "simulate",
         }
     }
 }
@@ -91,6 +100,7 @@ pub enum JobOutput {
     MinRate(Box<MinRateReport>),
     Curve(Box<CurveReport>),
     Verify(Box<VerifyReport>),
+    Simulation(Box<SimulationReport>),
 }
 
 /// The end of a job: its output or the error that stopped it (serde-able both ways).
@@ -270,6 +280,12 @@ pub fn run(job: &Job, cancel: &CancelToken, progress: &mut dyn FnMut(Progress)) 
             Ok(JobOutput::Curve(Box::new(r)))
         }
         Job::Verify { scenario } => Ok(JobOutput::Verify(Box::new(verify(scenario)?))),
+        Job::Simulate {
+            scenario,
+            overrides,
+        } => Ok(JobOutput::Simulation(Box::new(simulate(
+            scenario, overrides, cancel, progress,
+        )?))),
     }
 }
 

@@ -17,8 +17,10 @@ pub mod linalg;
 pub mod lmi;
 pub mod moments;
 pub mod parallel;
+pub mod sampling;
 pub mod scenario;
 pub mod sdp;
+pub mod simulate;
 pub mod synthesis;
 
 pub use cancel::CancelToken;

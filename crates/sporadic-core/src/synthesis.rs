@@ -349,7 +349,6 @@ pub struct CurveReport {
     pub points: Vec<CurvePoint>,
     pub margin: f64,
     pub normalization: String,
-    pub threads: usize,
 }
 
 /// A uniform grid of decay rates γ, ends included.
@@ -424,6 +423,5 @@ pub fn curve(
         points,
         margin,
         normalization: NORMALIZATION.to_string(),
-        threads,
     })
 }

@@ -135,3 +135,76 @@ fn example1_synthesis_gives_the_same_q_w_on_every_target() {
     ));
     assert!(dq <= 1e-8 && dw <= 1e-8, "Q differs by {dq:e}, W by {dw:e}");
 }
+
+const EXAMPLE1_PUBLISHED: &str = include_str!("../../../assets/presets/example1-published.json");
+/// Sample times and states of a short Monte-Carlo of Example 1, computed natively;
+/// regenerate with SPORADIC_UPDATE_GOLDEN=1 as above.
+const GOLDEN_SIM: &str = include_str!("fixtures/example1_simulation.json");
+
+#[test]
+fn example1_simulation_agrees_on_every_target() {
+    use sporadic_core::scenario::Scenario;
+    use sporadic_core::simulate::{SimulationOverrides, simulate};
+    let (scenario, _) = Scenario::from_json(EXAMPLE1_PUBLISHED).expect("preset");
+    let o = SimulationOverrides {
+        paths: Some(40),
+        horizon: Some(4.0),
+        displayed_paths: Some(2),
+        threads: Some(1),
+        ..Default::default()
+    };
+    let r = simulate(
+        &scenario,
+        &o,
+        &sporadic_core::CancelToken::new(),
+        &mut |_| {},
+    )
+    .expect("runs");
+    let shown = &r.observer.displayed[1];
+    let e_p: Vec<f64> = shown.e_p.iter().map(|e| e[0]).collect();
+    let mean: Vec<f64> = r
+        .observer
+        .statistics
+        .mean_e_p
+        .iter()
+        .map(|e| e[0])
+        .collect();
+    let times = shown.sample_times.clone();
+    #[cfg(not(target_arch = "wasm32"))]
+    if std::env::var_os("SPORADIC_UPDATE_GOLDEN").is_some() {
+        let text =
+            serde_json::json!({ "sample_times": times, "e_p": e_p, "mean_e_p": mean }).to_string();
+        let path = concat!(
+            env!("CARGO_MANIFEST_DIR"),
+            "/tests/fixtures/example1_simulation.json"
+        );
+        std::fs::write(path, text + "\n").expect("write golden");
+        return;
+    }
+    let golden: serde_json::Value = serde_json::from_str(GOLDEN_SIM).expect("golden parses");
+    let get = |k: &str| -> Vec<f64> {
+        golden[k]
+            .as_array()
+            .expect("array")
+            .iter()
+            .map(|v| v.as_f64().expect("number"))
+            .collect()
+    };
+    assert_eq!(
+        times,
+        get("sample_times"),
+        "identical sample instants (ChaCha8 + libm)"
+    );
+    let (de, dm) = (
+        relative_difference(&e_p, &get("e_p")),
+        relative_difference(&mean, &get("mean_e_p")),
+    );
+    log(format!(
+        "simulation vs native golden: e_p {de:.2e}, mean {dm:.2e} relative; {} samples identical",
+        times.len()
+    ));
+    assert!(
+        de <= 1e-12 && dm <= 1e-12,
+        "e_p differs by {de:e}, mean by {dm:e}"
+    );
+}

@@ -1,0 +1,85 @@
+//! Monte-Carlo throughput on the paper's Example 1 (19-dimensional state), λ = 2,
+//! h = 0.01 s, 20 s horizon:
+//!
+//!     cargo bench -p sporadic-core --bench simulation
+//!
+//! `engine_threads_T` is the exact path propagation with its e_p, E‖χ̃‖² and E‖x̃‖² records
+//! (reported in path-steps per second); `simulate_job` is the whole job (events, engine,
+//! statistics and quantiles, exact moments). benches/numpy_simulation.py does the same
+//! propagation in NumPy for the ratio.
+
+use std::hint::black_box;
+
+use criterion::{Criterion, Throughput, criterion_group, criterion_main};
+use sporadic_core::CancelToken;
+use sporadic_core::closed_loop::{FrontEnd, closed_loop};
+use sporadic_core::job::prepare;
+use sporadic_core::sampling::SamplingProcess;
+use sporadic_core::scenario::Scenario;
+use sporadic_core::simulate::{
+    EngineRequest, SimulationOverrides, draw_events, run_engine, simulate,
+};
+
+const EXAMPLE1: &str = include_str!("../../../assets/presets/example1-published.json");
+
+fn benches(c: &mut Criterion) {
+    let (scenario, _) = Scenario::from_json(EXAMPLE1).expect("preset");
+    let (model, design) = prepare(&scenario).expect("design");
+    let (q, w) = model.observer.clone().expect("observer");
+    let cl = closed_loop(&design, Some((&q, &w)), &design.plant, FrontEnd::Observer).expect("loop");
+    let s0 = cl.initial_state(
+        &nalgebra::DVector::zeros(2),
+        &nalgebra::DVector::from_vec(vec![0.0, 1.0]),
+    );
+    let (paths, steps, h) = (1024, 2000, 0.01);
+    let events = draw_events(
+        &SamplingProcess::Poisson { rate: 2.0 },
+        20.0,
+        0.0,
+        1,
+        paths,
+        1,
+    );
+    let tchi = cl.chi_tilde.clone().expect("χ̃");
+    let talpha = cl.x_alpha_tilde.clone().expect("x̃_α");
+    let req = EngineRequest {
+        closed_loop: &cl,
+        initial_state: s0,
+        horizon: 20.0,
+        step: h,
+        steps,
+        paths,
+        events: &events,
+        displayed: 0,
+        squared_norms: vec![("chi_tilde", tchi), ("x_alpha_tilde", talpha)],
+    };
+    let mut group = c.benchmark_group("monte_carlo");
+    group.sample_size(10);
+    group.throughput(Throughput::Elements((paths * steps) as u64));
+    for threads in [1, 2] {
+        group.bench_function(format!("engine_threads_{threads}"), |b| {
+            b.iter(|| {
+                black_box(
+                    run_engine(&req, threads, &CancelToken::new(), &mut |_| {}, "bench")
+                        .expect("runs"),
+                )
+            })
+        });
+    }
+    let overrides = SimulationOverrides {
+        paths: Some(paths),
+        threads: Some(2),
+        ..Default::default()
+    };
+    group.bench_function("simulate_job_threads_2", |b| {
+        b.iter(|| {
+            black_box(
+                simulate(&scenario, &overrides, &CancelToken::new(), &mut |_| {}).expect("runs"),
+            )
+        })
+    });
+    group.finish();
+}
+
+criterion_group!(simulation, benches);
+criterion_main!(simulation);

@@ -1,0 +1,239 @@
+//! Sampling processes and their event sequences. Every process is a renewal process started
+//! at t = 0 (t = 0 is not a sample) with mean interval 1/λ; only Poisson is the theory's.
+//!
+//! Reproducibility: each path has its own ChaCha8 stream, derived from (seed, path index), so
+//! a path's samples do not depend on how paths are split over threads; the transcendental
+//! functions come from the `libm` crate, so native and wasm32 draw identical sample times.
+
+use rand_chacha::ChaCha8Rng;
+use rand_chacha::rand_core::{Rng, SeedableRng};
+use serde::{Deserialize, Serialize};
+
+use crate::error::{CoreError, Result};
+use crate::scenario::{ProcessKind, ProcessSpec};
+
+/// A validated sampling process.
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(tag = "kind", rename_all = "lowercase")]
+pub enum SamplingProcess {
+    /// Exponential intervals of rate λ (the theory).
+    Poisson { rate: f64 },
+    /// Every 1/λ.
+    Periodic { rate: f64 },
+    /// Intervals uniform on [0, 2/λ].
+    Uniform { rate: f64 },
+    /// Sum of k exponentials of rate kλ.
+    Erlang { rate: f64, shape: u32 },
+    /// Pareto (heavy tail) with index α > 1 and scale (α − 1)/(α λ).
+    Pareto { rate: f64, shape: f64 },
+}
+
+impl SamplingProcess {
+    /// Validates a process specification at mean rate λ.
+    pub fn from_spec(spec: &ProcessSpec, rate: f64) -> Result<Self> {
+        let invalid = |message: String| CoreError::Invalid {
+            field: "simulation.process.shape".into(),
+            message,
+        };
+        let no_shape = |kind: &str| -> Result<()> {
+            match spec.shape {
+                None => Ok(()),
+                Some(_) => Err(invalid(format!("the {kind} process takes no shape"))),
+            }
+        };
+        Ok(match spec.kind {
+            ProcessKind::Poisson => {
+                no_shape("poisson")?;
+                SamplingProcess::Poisson { rate }
+            }
+            ProcessKind::Periodic => {
+                no_shape("periodic")?;
+                SamplingProcess::Periodic { rate }
+            }
+            ProcessKind::Uniform => {
+                no_shape("uniform")?;
+                SamplingProcess::Uniform { rate }
+            }
+            ProcessKind::Erlang => {
+                let k = spec
+                    .shape
+                    .ok_or_else(|| invalid("erlang needs \"shape\": an integer k ≥ 1".into()))?;
+                if !(k.is_finite() && k >= 1.0 && k.fract() == 0.0 && k <= 1000.0) {
+                    return Err(invalid(format!(
+                        "erlang shape must be an integer in 1..=1000, got {k}"
+                    )));
+                }
+                SamplingProcess::Erlang {
+                    rate,
+                    shape: k as u32,
+                }
+            }
+            ProcessKind::Pareto => {
+                let a = spec
+                    .shape
+                    .ok_or_else(|| invalid("pareto needs \"shape\": α > 1".into()))?;
+                if !(a.is_finite() && a > 1.0) {
+                    return Err(invalid(format!(
+                        "pareto shape α must be a finite number > 1 (finite mean), got {a}"
+                    )));
+                }
+                SamplingProcess::Pareto { rate, shape: a }
+            }
+        })
+    }
+
+    pub fn rate(&self) -> f64 {
+        match *self {
+            SamplingProcess::Poisson { rate }
+            | SamplingProcess::Periodic { rate }
+            | SamplingProcess::Uniform { rate }
+            | SamplingProcess::Erlang { rate, .. }
+            | SamplingProcess::Pareto { rate, .. } => rate,
+        }
+    }
+
+    /// Only Poisson sampling is covered by the LMI and the exact moments.
+    pub fn is_theory(&self) -> bool {
+        matches!(self, SamplingProcess::Poisson { .. })
+    }
+
+    pub fn name(&self) -> String {
+        match *self {
+            SamplingProcess::Poisson { .. } => "poisson".into(),
+            SamplingProcess::Periodic { .. } => "periodic".into(),
+            SamplingProcess::Uniform { .. } => "uniform".into(),
+            SamplingProcess::Erlang { shape, .. } => format!("erlang (k = {shape})"),
+            SamplingProcess::Pareto { shape, .. } => format!("pareto (α = {shape})"),
+        }
+    }
+}
+
+/// The random stream of one path: ChaCha8 seeded by the run's seed, on the path's own stream.
+pub struct PathRng(ChaCha8Rng);
+
+impl PathRng {
+    pub fn new(seed: u64, path: u64) -> Self {
+        let mut rng = ChaCha8Rng::seed_from_u64(seed);
+        rng.set_stream(path);
+        Self(rng)
+    }
+
+    /// Uniform on [0, 1) with 53 random bits.
+    pub fn uniform(&mut self) -> f64 {
+        (self.0.next_u64() >> 11) as f64 * (1.0 / (1u64 << 53) as f64)
+    }
+
+    /// Standard exponential, −ln(1 − U).
+    pub fn exponential(&mut self) -> f64 {
+        -libm::log1p(-self.uniform())
+    }
+
+    /// Standard normal by Box–Muller (one draw per pair of uniforms).
+    pub fn normal(&mut self) -> f64 {
+        let u1 = 1.0 - self.uniform(); // (0, 1]
+        let u2 = self.uniform();
+        libm::sqrt(-2.0 * libm::log(u1)) * libm::cos(2.0 * std::f64::consts::PI * u2)
+    }
+}
+
+/// One sample of one path: its time and the noise added to the measured y_p (p values).
+#[derive(Clone, Debug, PartialEq)]
+pub struct SampleEvent {
+    pub time: f64,
+    pub noise: Vec<f64>,
+}
+
+/// The sample instants of one path on (0, horizon], with measurement noise of standard
+/// deviation `noise` on each of the p outputs. Draw order per sample: the interval, then the
+/// p noise values.
+pub fn path_events(
+    process: &SamplingProcess,
+    horizon: f64,
+    noise: f64,
+    p: usize,
+    rng: &mut PathRng,
+) -> Vec<SampleEvent> {
+    let mut out = Vec::new();
+    let mut t = 0.0;
+    let mut k: u64 = 0;
+    loop {
+        k += 1;
+        let interval = match *process {
+            SamplingProcess::Poisson { rate } => rng.exponential() / rate,
+            SamplingProcess::Periodic { rate } => {
+                // k / λ directly, so the instants do not drift by accumulated rounding.
+                let next = k as f64 / rate;
+                next - t
+            }
+            SamplingProcess::Uniform { rate } => rng.uniform() * 2.0 / rate,
+            SamplingProcess::Erlang { rate, shape } => {
+                let lam = rate * shape as f64;
+                (0..shape).map(|_| rng.exponential()).sum::<f64>() / lam
+            }
+            SamplingProcess::Pareto { rate, shape } => {
+                let scale = (shape - 1.0) / (shape * rate);
+                scale * libm::pow(1.0 - rng.uniform(), -1.0 / shape)
+            }
+        };
+        t = match *process {
+            SamplingProcess::Periodic { rate } => k as f64 / rate,
+            _ => t + interval,
+        };
+        if t > horizon {
+            break;
+        }
+        let noise = if noise > 0.0 {
+            (0..p).map(|_| noise * rng.normal()).collect()
+        } else {
+            vec![0.0; p]
+        };
+        out.push(SampleEvent { time: t, noise });
+    }
+    out
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn mean_interval(process: SamplingProcess) -> f64 {
+        let mut total = 0.0;
+        let mut count = 0usize;
+        for path in 0..200 {
+            let mut rng = PathRng::new(7, path);
+            let ev = path_events(&process, 200.0, 0.0, 1, &mut rng);
+            total += ev.last().map_or(0.0, |e| e.time);
+            count += ev.len();
+        }
+        total / count as f64
+    }
+
+    #[test]
+    fn every_process_has_mean_interval_one_over_lambda() {
+        let rate = 2.0;
+        for process in [
+            SamplingProcess::Poisson { rate },
+            SamplingProcess::Periodic { rate },
+            SamplingProcess::Uniform { rate },
+            SamplingProcess::Erlang { rate, shape: 3 },
+            SamplingProcess::Pareto { rate, shape: 3.0 },
+        ] {
+            let m = mean_interval(process);
+            assert!(
+                (m - 0.5).abs() < 0.01,
+                "{}: mean interval {m}",
+                process.name()
+            );
+        }
+    }
+
+    #[test]
+    fn streams_depend_only_on_seed_and_path() {
+        let p = SamplingProcess::Poisson { rate: 2.0 };
+        let a = path_events(&p, 10.0, 0.1, 1, &mut PathRng::new(1, 5));
+        let b = path_events(&p, 10.0, 0.1, 1, &mut PathRng::new(1, 5));
+        let c = path_events(&p, 10.0, 0.1, 1, &mut PathRng::new(1, 6));
+        assert_eq!(a, b);
+        assert_ne!(a, c);
+    }
+}

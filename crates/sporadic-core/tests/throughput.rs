@@ -1,0 +1,78 @@
+//! Throughput report for the same engine run natively and in wasm32 (node), for the
+//! "wasm within 2× of native" comparison. Ignored by default and asserts nothing about
+//! speed (benchmarks, not timed tests); run in release:
+//!
+//!     cargo test --release -p sporadic-core --test throughput -- --ignored --nocapture
+//!     cargo test --release -p sporadic-core --target wasm32-unknown-unknown --test throughput -- --ignored --nocapture
+
+use sporadic_core::CancelToken;
+use sporadic_core::closed_loop::{FrontEnd, closed_loop};
+use sporadic_core::job::prepare;
+use sporadic_core::sampling::SamplingProcess;
+use sporadic_core::scenario::Scenario;
+use sporadic_core::simulate::{EngineRequest, draw_events, run_engine};
+
+#[cfg(not(target_arch = "wasm32"))]
+use std::time::Instant;
+#[cfg(target_arch = "wasm32")]
+use wasm_bindgen_test::wasm_bindgen_test as test;
+#[cfg(target_arch = "wasm32")]
+use web_time::Instant;
+
+const EXAMPLE1: &str = include_str!("../../../assets/presets/example1-published.json");
+
+#[test]
+#[ignore = "a throughput report, run on demand in release"]
+fn monte_carlo_throughput_report() {
+    let (scenario, _) = Scenario::from_json(EXAMPLE1).expect("preset");
+    let (model, design) = prepare(&scenario).expect("design");
+    let (q, w) = model.observer.clone().expect("observer");
+    let cl = closed_loop(&design, Some((&q, &w)), &design.plant, FrontEnd::Observer).expect("loop");
+    let s0 = cl.initial_state(
+        &nalgebra::DVector::zeros(2),
+        &nalgebra::DVector::from_vec(vec![0.0, 1.0]),
+    );
+    let paths = 1024;
+    let events = draw_events(
+        &SamplingProcess::Poisson { rate: 2.0 },
+        20.0,
+        0.0,
+        1,
+        paths,
+        1,
+    );
+    let req = EngineRequest {
+        closed_loop: &cl,
+        initial_state: s0,
+        horizon: 20.0,
+        step: 0.01,
+        steps: 2000,
+        paths,
+        events: &events,
+        displayed: 0,
+        squared_norms: vec![
+            ("chi_tilde", cl.chi_tilde.clone().expect("χ̃")),
+            ("x_alpha_tilde", cl.x_alpha_tilde.clone().expect("x̃_α")),
+        ],
+    };
+    let mut best = f64::INFINITY;
+    for _ in 0..5 {
+        let t = Instant::now();
+        run_engine(&req, 1, &CancelToken::new(), &mut |_| {}, "throughput").expect("runs");
+        best = best.min(t.elapsed().as_secs_f64());
+    }
+    let msg = format!(
+        "{} : {:.3e} path-steps/s single-threaded (best of 5, {:.1} ms)",
+        if cfg!(target_arch = "wasm32") {
+            "wasm32"
+        } else {
+            "native"
+        },
+        (paths * 2000) as f64 / best,
+        best * 1e3
+    );
+    #[cfg(target_arch = "wasm32")]
+    wasm_bindgen_test::console_log!("{msg}");
+    #[cfg(not(target_arch = "wasm32"))]
+    println!("{msg}");
+}

@@ -1,0 +1,408 @@
+//! The scenario editor panel: dimensions, every matrix as MATLAB/NumPy text with an optional
+//! grid, λ and γ as slider and number, the regulator and observer choices, the Monte-Carlo
+//! settings. Errors are shown next to the field they concern; nothing here computes.
+
+use egui::{Color32, RichText};
+use sporadic_core::scenario::{
+    Baseline, ProcessKind, ProcessSpec, Scenario, SimulationSpec, SynthesisSpec,
+};
+
+use super::editor::{
+    Dims, Editor, OBSERVER_FIELDS, PLANT_FIELDS, REGULATOR_FIELDS, VECTOR_FIELDS, dims_of,
+    get_matrix,
+};
+use super::matrix_text::to_matlab;
+
+/// What each symbol means, for tooltips.
+pub fn symbol_help(key: &str) -> &'static str {
+    match key {
+        "plant.A" => "A_p (n_p × n_p): plant dynamics, x_p' = A_p x_p + B_p u + E_p w",
+        "plant.B" => "B_p (n_p × m): input matrix",
+        "plant.E" => "E_p (n_p × q): how the exosystem (disturbance) enters the plant",
+        "plant.C" => "C_p (p × n_p): measured output y_p = C_p x_p, sampled at Poisson instants",
+        "plant.F" => "F_p (p × q): reference y_w = F_p w; the regulated error is e_p = y_p − y_w",
+        "exosystem.S" => {
+            "S (q × q): exosystem w' = S w generating references and disturbances (neutrally stable)"
+        }
+        "internal_model.G1" => {
+            "G1: internal model z' = G1 z + G2 ê_p (a copy of the exosystem per channel)"
+        }
+        "internal_model.G2" => "G2: input matrix of the internal model; (G1, G2) controllable",
+        "internal_model.K" => "K: internal-model output u_G = K z fed to the stabilizer",
+        "stabilizer.A" => "A_ζ: stabilizer ζ' = A_ζ ζ + B_ζ u_G",
+        "stabilizer.B" => "B_ζ: stabilizer input matrix",
+        "stabilizer.C" => "C_ζ: u = C_ζ ζ + D_ζ u_G",
+        "stabilizer.D" => "D_ζ: stabilizer feedthrough",
+        "observer.Q" => {
+            "Q (n × p): hybrid-observer gain, χ₁' = 𝔄_c χ₁ + Q χ₂ (rows in the order x_p, ζ, z)"
+        }
+        "observer.W" => "W (p × p): hybrid-observer innovation dynamics, χ₂' = W χ₂",
+        "simulation.initial.x_p" => "x_p(0): initial plant state",
+        "simulation.initial.w" => {
+            "w(0): initial exosystem state (sets the reference's amplitude and phase)"
+        }
+        _ => "",
+    }
+}
+
+const LAMBDA_HELP: &str = "λ: mean sampling rate of the Poisson process [1/s]; intervals between samples are exponential with mean 1/λ";
+const GAMMA_HELP: &str =
+    "γ: mean-square decay rate asked of the estimation error χ̃: E‖χ̃(t)‖² ≤ c e^{−γt}";
+
+fn matrix_field_ui(ui: &mut egui::Ui, editor: &mut Editor, key: &str, now: f64) {
+    let label = key.rsplit('.').next().unwrap_or(key).to_string();
+    let Some(text) = editor.text(key).cloned() else {
+        return;
+    };
+    let mut buffer = text.clone();
+    ui.horizontal(|ui| {
+        ui.label(RichText::new(format!("{label:>3}")).monospace())
+            .on_hover_text(symbol_help(key));
+        let edit = egui::TextEdit::singleline(&mut buffer)
+            .desired_width(ui.available_width() - 30.0)
+            .font(egui::TextStyle::Monospace)
+            .hint_text(key);
+        let response = ui.add(edit).on_hover_text(format!(
+            "{}\nMATLAB `[a b; c d]` or NumPy `[[a, b], [c, d]]`",
+            symbol_help(key)
+        ));
+        // The accessible name is the field's path (`plant.C`), which is also what the core's
+        // messages call it.
+        response.widget_info(|| egui::WidgetInfo {
+            label: Some(key.to_string()),
+            ..egui::WidgetInfo::text_edit(true, &text, &buffer, key)
+        });
+        if buffer != text {
+            editor.edit_text(key, buffer.clone(), now);
+        }
+        let grid_id = ui.scope_id().with(("grid", key));
+        let mut open = ui.data(|d| d.get_temp::<bool>(grid_id).unwrap_or(false));
+        if ui
+            .small_button(if open { "▾" } else { "▸" })
+            .on_hover_text("edit as a grid")
+            .clicked()
+        {
+            open = !open;
+            ui.data_mut(|d| d.insert_temp(grid_id, open));
+        }
+    });
+    if let Some(e) = editor.error_for(key) {
+        ui.label(
+            RichText::new(e)
+                .color(Color32::from_rgb(210, 60, 50))
+                .small(),
+        );
+    }
+    let grid_id = ui.scope_id().with(("grid", key));
+    if ui.data(|d| d.get_temp::<bool>(grid_id).unwrap_or(false)) {
+        grid_ui(ui, editor, key, now);
+    }
+}
+
+/// The matrix as a grid of numbers; + / − change the dimension the matrix's rows or columns
+/// stand for, so every other matrix follows.
+fn grid_ui(ui: &mut egui::Ui, editor: &mut Editor, key: &str, now: f64) {
+    let Some(m) = get_matrix(&editor.scenario, key).cloned() else {
+        return;
+    };
+    let mut changed = m.clone();
+    let name = ui.label(egui::RichText::new(format!("{key} entries")).small());
+    egui::Grid::new(("cells", key))
+        .spacing([2.0, 2.0])
+        .show(ui, |ui| {
+            for (i, row) in changed.iter_mut().enumerate() {
+                for (j, v) in row.iter_mut().enumerate() {
+                    ui.add(egui::DragValue::new(v).speed(0.01).max_decimals(6))
+                        .on_hover_text(format!("{key}[{}, {}]", i + 1, j + 1))
+                        .labelled_by(name.id);
+                }
+                ui.end_row();
+            }
+        });
+    if changed != m {
+        editor.edit_text(key, to_matlab(&changed), now);
+    }
+    let d = dims_of(&editor.scenario);
+    // Which dimension the rows and columns of this matrix are.
+    let (row_dim, col_dim) = match key {
+        "plant.A" => (Some('n'), Some('n')),
+        "plant.B" => (Some('n'), Some('m')),
+        "plant.E" => (Some('n'), Some('q')),
+        "plant.C" => (Some('p'), Some('n')),
+        "plant.F" => (Some('p'), Some('q')),
+        "exosystem.S" => (Some('q'), Some('q')),
+        _ => (None, None),
+    };
+    let bump = |dim: char, delta: i32| -> Dims {
+        let add = |x: usize| (x as i32 + delta).max(1) as usize;
+        match dim {
+            'n' => Dims {
+                n_p: add(d.n_p),
+                ..d
+            },
+            'm' => Dims { m: add(d.m), ..d },
+            'p' => Dims { p: add(d.p), ..d },
+            _ => Dims { q: add(d.q), ..d },
+        }
+    };
+    ui.horizontal(|ui| {
+        for (what, dim) in [("row", row_dim), ("column", col_dim)] {
+            if let Some(dim) = dim {
+                if ui.small_button(format!("+ {what}")).clicked() {
+                    editor.set_dims(bump(dim, 1), now);
+                }
+                if ui.small_button(format!("− {what}")).clicked() {
+                    editor.set_dims(bump(dim, -1), now);
+                }
+            }
+        }
+    });
+}
+
+/// λ or γ: a logarithmic slider and an exact number; returns whether it was dragged.
+fn rate_ui(
+    ui: &mut egui::Ui,
+    label: &str,
+    help: &str,
+    value: &mut f64,
+    range: std::ops::RangeInclusive<f64>,
+) -> bool {
+    ui.horizontal(|ui| {
+        let name = ui.label(label).on_hover_text(help);
+        let slider = ui
+            .add(
+                egui::Slider::new(value, range)
+                    .logarithmic(true)
+                    .show_value(false),
+            )
+            .on_hover_text(help)
+            .labelled_by(name.id);
+        let number = ui
+            .add(
+                egui::DragValue::new(value)
+                    .speed(0.01)
+                    .range(1e-6..=1e6)
+                    .max_decimals(6),
+            )
+            .on_hover_text(help)
+            .labelled_by(name.id);
+        slider.changed() || number.changed()
+    })
+    .inner
+}
+
+/// The whole editor panel. Returns whether λ or γ changed (live mode follows them).
+pub fn editor_ui(ui: &mut egui::Ui, editor: &mut Editor, now: f64) -> bool {
+    let mut rates_changed = false;
+    if let Some(n) = editor.notice.clone() {
+        ui.horizontal_wrapped(|ui| {
+            ui.label(RichText::new(n).color(Color32::from_rgb(200, 140, 20)));
+            if ui.small_button("ok").clicked() {
+                editor.notice = None;
+            }
+        });
+    }
+    let mut name = editor.scenario.name.clone().unwrap_or_default();
+    ui.horizontal(|ui| {
+        ui.label("name");
+        if ui
+            .add(egui::TextEdit::singleline(&mut name).hint_text("scenario name"))
+            .changed()
+        {
+            editor.modify("name", now, |s| s.name = Some(name.clone()));
+        }
+    });
+
+    ui.heading("Sampling and decay");
+    let mut lambda = editor.scenario.sampling.rate;
+    if rate_ui(ui, "λ", LAMBDA_HELP, &mut lambda, 0.05..=100.0) {
+        editor.modify("lambda", now, |s| s.sampling.rate = lambda);
+        rates_changed = true;
+    }
+    let syn = editor.scenario.synthesis.clone().unwrap_or(SynthesisSpec {
+        decay_rate: Some(0.1),
+        margin: 1e-3,
+    });
+    let mut gamma = syn.decay_rate.unwrap_or(0.1);
+    if rate_ui(ui, "γ", GAMMA_HELP, &mut gamma, 0.001..=10.0) {
+        editor.modify("gamma", now, |s| {
+            s.synthesis = Some(SynthesisSpec {
+                decay_rate: Some(gamma),
+                margin: syn.margin,
+            })
+        });
+        rates_changed = true;
+    }
+    if let Some(e) = editor
+        .error_for("sampling.rate")
+        .or_else(|| editor.error_for("synthesis.decay_rate"))
+    {
+        ui.colored_label(Color32::from_rgb(210, 60, 50), e);
+    }
+
+    ui.heading("Plant and exosystem");
+    let d = dims_of(&editor.scenario);
+    let mut nd = d;
+    ui.horizontal(|ui| {
+        for (label, v, help) in [
+            ("n_p", &mut nd.n_p, "plant states"),
+            ("m", &mut nd.m, "inputs"),
+            ("p", &mut nd.p, "regulated outputs"),
+            ("q", &mut nd.q, "exosystem states"),
+        ] {
+            let name = ui.label(label).on_hover_text(help);
+            ui.add(egui::DragValue::new(v).range(1..=12))
+                .on_hover_text(help)
+                .labelled_by(name.id);
+        }
+    });
+    if nd != d {
+        editor.set_dims(nd, now);
+    }
+    for key in PLANT_FIELDS.iter().chain(["exosystem.S"].iter()) {
+        matrix_field_ui(ui, editor, key, now);
+    }
+
+    ui.heading("Regulator");
+    let given = editor.scenario.internal_model.is_some();
+    let mut automatic = !given;
+    ui.horizontal(|ui| {
+        ui.radio_value(&mut automatic, false, "given").on_hover_text("internal model and stabilizer as in the scenario (e.g. the paper's printed ones)");
+        ui.radio_value(&mut automatic, true, "automatic").on_hover_text("internal model from S's minimal polynomial; stabilizer by shifted LQR with the decays below");
+    });
+    if automatic == given {
+        editor.set_automatic_regulator(automatic, now);
+    }
+    if automatic {
+        let ds = editor.scenario.design.clone().unwrap_or_default();
+        let (mut bc, mut bo) = (ds.control_decay, ds.estimation_decay);
+        let c1 = ui
+            .horizontal(|ui| {
+                let name = ui
+                    .label("β_c")
+                    .on_hover_text("decay placed for A + B C_ζ (control), on ‖x‖");
+                ui.add(
+                    egui::DragValue::new(&mut bc)
+                        .speed(0.01)
+                        .range(0.001..=100.0),
+                )
+                .labelled_by(name.id)
+            })
+            .inner
+            .changed();
+        let c2 = ui
+            .horizontal(|ui| {
+                let name = ui
+                    .label("β_o")
+                    .on_hover_text("decay placed for A − B_ζ C (estimation), on ‖x‖");
+                ui.add(
+                    egui::DragValue::new(&mut bo)
+                        .speed(0.01)
+                        .range(0.001..=100.0),
+                )
+                .labelled_by(name.id)
+            })
+            .inner
+            .changed();
+        if c1 || c2 {
+            editor.modify("design", now, |s| {
+                let mut ds = s.design.clone().unwrap_or_default();
+                ds.control_decay = bc;
+                ds.estimation_decay = bo;
+                s.design = Some(ds);
+            });
+        }
+    } else {
+        for key in REGULATOR_FIELDS {
+            matrix_field_ui(ui, editor, key, now);
+        }
+    }
+
+    ui.heading("Observer");
+    if editor.scenario.observer.is_some() {
+        ui.label(
+            "given (Q, W): Verify checks it, Monte-Carlo uses it; Synthesize computes a new one",
+        );
+        for key in OBSERVER_FIELDS {
+            matrix_field_ui(ui, editor, key, now);
+        }
+        if ui.button("use a synthesized observer instead").clicked() {
+            editor.clear_observer(now);
+        }
+    } else {
+        ui.label("synthesized from LMI (23) at (λ, γ)");
+    }
+
+    ui.heading("Monte-Carlo");
+    simulation_ui(ui, editor, now);
+    for key in VECTOR_FIELDS {
+        matrix_field_ui(ui, editor, key, now);
+    }
+    if let Some(e) = editor.unplaced_error() {
+        ui.colored_label(Color32::from_rgb(210, 60, 50), e);
+    }
+    rates_changed
+}
+
+fn simulation_ui(ui: &mut egui::Ui, editor: &mut Editor, now: f64) {
+    let mut sim: SimulationSpec = editor.scenario.simulation.clone().unwrap_or_default();
+    let before = sim.clone();
+    egui::Grid::new("sim_settings").num_columns(2).show(ui, |ui| {
+        let n = ui.label("paths");
+        ui.add(egui::DragValue::new(&mut sim.paths).range(1..=100_000)).labelled_by(n.id);
+        ui.end_row();
+        let n = ui.label("horizon [s]");
+        ui.add(egui::DragValue::new(&mut sim.horizon).speed(0.5).range(0.01..=10_000.0)).labelled_by(n.id);
+        ui.end_row();
+        let n = ui.label("step h [s]");
+        ui.add(egui::DragValue::new(&mut sim.step).speed(0.001).range(1e-4..=1.0).max_decimals(4)).labelled_by(n.id);
+        ui.end_row();
+        let n = ui.label("seed");
+        ui.add(egui::DragValue::new(&mut sim.seed)).labelled_by(n.id);
+        ui.end_row();
+        ui.label("sampling").on_hover_text("Poisson is the theory; the others (same mean 1/λ) are robustness studies outside it");
+        egui::ComboBox::new("process", "process").selected_text(format!("{:?}", sim.process.kind).to_lowercase()).show_ui(ui, |ui| {
+            for k in [ProcessKind::Poisson, ProcessKind::Periodic, ProcessKind::Uniform, ProcessKind::Erlang, ProcessKind::Pareto] {
+                let shape = match k {
+                    ProcessKind::Erlang => Some(3.0),
+                    ProcessKind::Pareto => Some(2.5),
+                    _ => None,
+                };
+                if ui.selectable_label(sim.process.kind == k, format!("{k:?}").to_lowercase()).clicked() {
+                    sim.process = ProcessSpec { kind: k, shape };
+                }
+            }
+        });
+        ui.end_row();
+        if let Some(shape) = sim.process.shape.as_mut() {
+            let n = ui.label(if sim.process.kind == ProcessKind::Erlang { "k" } else { "α" });
+            ui.add(egui::DragValue::new(shape).speed(0.1).range(1.0..=1000.0)).labelled_by(n.id);
+            ui.end_row();
+        }
+        ui.label("baseline").on_hover_text("run the same regulator fed by a zero-order hold of the last sample, on the same sampling sequences");
+        let mut zoh = sim.baseline == Baseline::Zoh;
+        ui.checkbox(&mut zoh, "zero-order hold");
+        sim.baseline = if zoh { Baseline::Zoh } else { Baseline::None };
+        ui.end_row();
+        let n = ui.label("noise σ").on_hover_text("standard deviation of white noise on each sampled y_p (beyond the paper)");
+        let mut noise = sim.measurement_noise.unwrap_or(0.0);
+        ui.add(egui::DragValue::new(&mut noise).speed(0.001).range(0.0..=100.0)).labelled_by(n.id);
+        sim.measurement_noise = (noise > 0.0).then_some(noise);
+        ui.end_row();
+    });
+    if sim != before {
+        editor.modify("simulation", now, |s: &mut Scenario| {
+            s.simulation = Some(sim)
+        });
+    }
+    for key in [
+        "simulation.horizon",
+        "simulation.paths",
+        "simulation.step",
+        "simulation.process.shape",
+    ] {
+        if let Some(e) = editor.error_for(key) {
+            ui.colored_label(Color32::from_rgb(210, 60, 50), e);
+        }
+    }
+}

@@ -348,7 +348,7 @@ impl SporadicApp {
                 let s = self.editor.last_valid.clone();
                 let overrides = SimulationOverrides {
                     paths: Some(self.smoke_paths),
-                    horizon: Some(10.0),
+                    horizon: Some(self.smoke_horizon),
                     ..Default::default()
                 };
                 self.runner.submit(Job::Simulate {
@@ -661,7 +661,7 @@ impl SporadicApp {
                     plots::e_p_plot_ui(ui, sim, h, series);
                     ui.strong("y_p against y_w for one path: samples in green, the unmeasured part dashed");
                     plots::tracking_plot_ui(ui, sim, h, series);
-                    ui.strong("E‖χ̃‖² (log): Monte-Carlo, exact, and the LMI certificate bound");
+                    ui.strong("Second moment of the estimation error E‖χ̃‖² (log): Monte-Carlo, exact, LMI certificate bound");
                     plots::second_moment_plot_ui(ui, sim, h, series);
                     ui.columns(2, |cols| {
                         cols[0].strong("Inter-sample gaps");

@@ -82,6 +82,16 @@ fn time_axis_group() -> Id {
     Id::unique("sporadic_time_axis")
 }
 
+/// A plot over time, its axis and cursor linked with the other time plots.
+fn time_plot(id: &'static str, height: f32) -> Plot<'static> {
+    Plot::new(id)
+        .legend(Legend::default())
+        .link_axis(time_axis_group(), Vec2b::new(true, false))
+        .link_cursor(time_axis_group(), Vec2b::new(true, false))
+        .height(height)
+        .x_axis_label("t [s]")
+}
+
 const MEAN: Color32 = Color32::from_rgb(30, 110, 220);
 const EXACT: Color32 = Color32::from_rgb(220, 60, 40);
 const BAND: Color32 = Color32::from_rgba_premultiplied(8, 28, 55, 60);
@@ -113,12 +123,7 @@ pub fn e_p_plot_ui(ui: &mut egui::Ui, sim: &SimulationReport, height: f32, out: 
     let max = budget(ui);
     let stats = &sim.observer.statistics;
     let p = stats.mean_e_p.first().map_or(0, Vec::len);
-    Plot::new("e_p_plot")
-        .legend(Legend::default())
-        .link_axis(time_axis_group(), Vec2b::new(true, false))
-        .link_cursor(time_axis_group(), Vec2b::new(true, false))
-        .height(height)
-        .x_axis_label("t [s]")
+    time_plot("e_p_plot", height)
         .y_axis_label("e_p")
         .show(ui, |pu| {
             for i in 0..p {
@@ -194,60 +199,54 @@ pub fn tracking_plot_ui(
         ui.label("no displayed path");
         return;
     };
-    Plot::new("tracking_plot")
-        .legend(Legend::default())
-        .link_axis(time_axis_group(), Vec2b::new(true, false))
-        .link_cursor(time_axis_group(), Vec2b::new(true, false))
-        .height(height)
-        .x_axis_label("t [s]")
-        .show(ui, |pu| {
-            let p = path.y_p.first().map_or(0, Vec::len);
-            for i in 0..p {
-                let suffix = if p > 1 {
-                    format!(" [{i}]")
-                } else {
-                    String::new()
-                };
-                let yw = component_series(&sim.time, &path.y_w, i);
-                pu.line(
-                    line("tracking", format!("y_w (reference){suffix}"), yw, max, out)
-                        .color(EXACT)
-                        .width(2.0),
-                );
-                let yp = component_series(&sim.time, &path.y_p, i);
-                pu.line(
-                    line(
-                        "tracking",
-                        format!("y_p, not measured{suffix}"),
-                        yp,
-                        max,
-                        out,
-                    )
-                    .color(MEAN)
-                    .style(LineStyle::Dashed { length: 6.0 }),
-                );
-                let samples: Vec<[f64; 2]> = path
-                    .jumps
-                    .iter()
-                    .map(|j| [j.time, j.measured_y_p[i]])
-                    .collect();
-                out.push(Series {
-                    plot: "tracking",
-                    name: format!("y_p(t_k) sampled{suffix}"),
-                    points: samples.clone(),
-                });
-                pu.points(
-                    Points::new(
-                        format!("y_p(t_k) sampled{suffix}"),
-                        PlotPoints::from(samples),
-                    )
-                    .color(SAMPLE)
-                    .radius(3.5)
-                    .shape(MarkerShape::Circle)
-                    .filled(true),
-                );
-            }
-        });
+    time_plot("tracking_plot", height).show(ui, |pu| {
+        let p = path.y_p.first().map_or(0, Vec::len);
+        for i in 0..p {
+            let suffix = if p > 1 {
+                format!(" [{i}]")
+            } else {
+                String::new()
+            };
+            let yw = component_series(&sim.time, &path.y_w, i);
+            pu.line(
+                line("tracking", format!("y_w (reference){suffix}"), yw, max, out)
+                    .color(EXACT)
+                    .width(2.0),
+            );
+            let yp = component_series(&sim.time, &path.y_p, i);
+            pu.line(
+                line(
+                    "tracking",
+                    format!("y_p, not measured{suffix}"),
+                    yp,
+                    max,
+                    out,
+                )
+                .color(MEAN)
+                .style(LineStyle::Dashed { length: 6.0 }),
+            );
+            let samples: Vec<[f64; 2]> = path
+                .jumps
+                .iter()
+                .map(|j| [j.time, j.measured_y_p[i]])
+                .collect();
+            out.push(Series {
+                plot: "tracking",
+                name: format!("y_p(t_k) sampled{suffix}"),
+                points: samples.clone(),
+            });
+            pu.points(
+                Points::new(
+                    format!("y_p(t_k) sampled{suffix}"),
+                    PlotPoints::from(samples),
+                )
+                .color(SAMPLE)
+                .radius(3.5)
+                .shape(MarkerShape::Circle)
+                .filled(true),
+            );
+        }
+    });
 }
 
 /// u and the plant states of one path.
@@ -261,22 +260,16 @@ pub fn input_states_plot_ui(
     let Some(path) = sim.observer.displayed.first() else {
         return;
     };
-    Plot::new("input_plot")
-        .legend(Legend::default())
-        .link_axis(time_axis_group(), Vec2b::new(true, false))
-        .link_cursor(time_axis_group(), Vec2b::new(true, false))
-        .height(height)
-        .x_axis_label("t [s]")
-        .show(ui, |pu| {
-            for i in 0..path.u.first().map_or(0, Vec::len) {
-                let pts = component_series(&sim.time, &path.u, i);
-                pu.line(line("input_states", format!("u[{i}]"), pts, max, out).width(2.0));
-            }
-            for i in 0..path.x_p.first().map_or(0, Vec::len) {
-                let pts = component_series(&sim.time, &path.x_p, i);
-                pu.line(line("input_states", format!("x_p[{i}]"), pts, max, out).width(1.0));
-            }
-        });
+    time_plot("input_plot", height).show(ui, |pu| {
+        for i in 0..path.u.first().map_or(0, Vec::len) {
+            let pts = component_series(&sim.time, &path.u, i);
+            pu.line(line("input_states", format!("u[{i}]"), pts, max, out).width(2.0));
+        }
+        for i in 0..path.x_p.first().map_or(0, Vec::len) {
+            let pts = component_series(&sim.time, &path.x_p, i);
+            pu.line(line("input_states", format!("x_p[{i}]"), pts, max, out).width(1.0));
+        }
+    });
 }
 
 /// Decade grid lines for a log10 axis, with minor lines at 2..9.
@@ -340,12 +333,7 @@ pub fn second_moment_plot_ui(
         .certificate_bound
         .as_ref()
         .map(|v| record("certificate cond(P)e^{−γt}‖χ̃(0)‖²", v, out));
-    Plot::new("second_moment_plot")
-        .legend(Legend::default())
-        .link_axis(time_axis_group(), Vec2b::new(true, false))
-        .link_cursor(time_axis_group(), Vec2b::new(true, false))
-        .height(height)
-        .x_axis_label("t [s]")
+    time_plot("second_moment_plot", height)
         .y_axis_label("E‖χ̃‖² (log)")
         .y_grid_spacer(decades)
         .y_axis_formatter(|m, _| {

@@ -29,16 +29,25 @@ where
     F: Fn(usize) -> R + Sync,
 {
     let threads = threads.clamp(1, count.max(1));
-    if threads == 1 {
-        return (0..count)
-            .map(|i| {
-                let r = f(i);
-                on_done(i, &r);
-                r
-            })
-            .collect();
+    #[cfg(not(target_arch = "wasm32"))]
+    if threads > 1 {
+        return map_threaded(count, threads, &f, on_done);
     }
-    map_threaded(count, threads, &f, on_done)
+    map_sequential(count, &f, on_done)
+}
+
+fn map_sequential<R, F: Fn(usize) -> R>(
+    count: usize,
+    f: &F,
+    on_done: &mut dyn FnMut(usize, &R),
+) -> Vec<R> {
+    (0..count)
+        .map(|i| {
+            let r = f(i);
+            on_done(i, &r);
+            r
+        })
+        .collect()
 }
 
 #[cfg(not(target_arch = "wasm32"))]
@@ -82,26 +91,6 @@ where
     // Every index below `count` was claimed exactly once and its result sent before the
     // channel closed, unless a worker panicked (which `scope` re-raises above).
     slots.into_iter().flatten().collect()
-}
-
-#[cfg(target_arch = "wasm32")]
-fn map_threaded<R, F>(
-    count: usize,
-    _threads: usize,
-    f: &F,
-    on_done: &mut dyn FnMut(usize, &R),
-) -> Vec<R>
-where
-    R: Send,
-    F: Fn(usize) -> R + Sync,
-{
-    (0..count)
-        .map(|i| {
-            let r = f(i);
-            on_done(i, &r);
-            r
-        })
-        .collect()
 }
 
 #[cfg(test)]

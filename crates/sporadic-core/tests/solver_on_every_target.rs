@@ -75,6 +75,27 @@ const EXAMPLE1: &str = include_str!("../../../assets/presets/example1.json");
 /// `SPORADIC_UPDATE_GOLDEN=1 cargo test -p sporadic-core --test solver_on_every_target`.
 const GOLDEN: &str = include_str!("fixtures/example1_synthesis.json");
 
+/// The golden values as a lookup of number arrays by key; natively with
+/// SPORADIC_UPDATE_GOLDEN set, writes `fresh` to tests/fixtures/`file` instead (None).
+fn golden(text: &str, file: &str, fresh: serde_json::Value) -> Option<impl Fn(&str) -> Vec<f64>> {
+    #[cfg(not(target_arch = "wasm32"))]
+    if std::env::var_os("SPORADIC_UPDATE_GOLDEN").is_some() {
+        let path = format!("{}/tests/fixtures/{file}", env!("CARGO_MANIFEST_DIR"));
+        std::fs::write(path, fresh.to_string() + "\n").expect("write golden");
+        return None;
+    }
+    let _ = (file, &fresh);
+    let value: serde_json::Value = serde_json::from_str(text).expect("golden parses");
+    Some(move |k: &str| -> Vec<f64> {
+        value[k]
+            .as_array()
+            .expect("array")
+            .iter()
+            .map(|v| v.as_f64().expect("number"))
+            .collect()
+    })
+}
+
 fn relative_difference(a: &[f64], b: &[f64]) -> f64 {
     let scale = b.iter().map(|x| x.abs()).fold(0.0, f64::max);
     a.iter()
@@ -107,24 +128,12 @@ fn example1_synthesis_gives_the_same_q_w_on_every_target() {
         r.solver.solve_time * 1e3,
         w[0]
     ));
-    #[cfg(not(target_arch = "wasm32"))]
-    if std::env::var_os("SPORADIC_UPDATE_GOLDEN").is_some() {
-        let text = serde_json::json!({ "Q": q, "W": w }).to_string();
-        let path = concat!(
-            env!("CARGO_MANIFEST_DIR"),
-            "/tests/fixtures/example1_synthesis.json"
-        );
-        std::fs::write(path, text + "\n").expect("write golden");
+    let Some(get) = golden(
+        GOLDEN,
+        "example1_synthesis.json",
+        serde_json::json!({ "Q": q, "W": w }),
+    ) else {
         return;
-    }
-    let golden: serde_json::Value = serde_json::from_str(GOLDEN).expect("golden parses");
-    let get = |k: &str| -> Vec<f64> {
-        golden[k]
-            .as_array()
-            .expect("array")
-            .iter()
-            .map(|v| v.as_f64().expect("number"))
-            .collect()
     };
     let (dq, dw) = (
         relative_difference(&q, &get("Q")),
@@ -170,25 +179,9 @@ fn example1_simulation_agrees_on_every_target() {
         .map(|e| e[0])
         .collect();
     let times = shown.sample_times.clone();
-    #[cfg(not(target_arch = "wasm32"))]
-    if std::env::var_os("SPORADIC_UPDATE_GOLDEN").is_some() {
-        let text =
-            serde_json::json!({ "sample_times": times, "e_p": e_p, "mean_e_p": mean }).to_string();
-        let path = concat!(
-            env!("CARGO_MANIFEST_DIR"),
-            "/tests/fixtures/example1_simulation.json"
-        );
-        std::fs::write(path, text + "\n").expect("write golden");
+    let fresh = serde_json::json!({ "sample_times": times, "e_p": e_p, "mean_e_p": mean });
+    let Some(get) = golden(GOLDEN_SIM, "example1_simulation.json", fresh) else {
         return;
-    }
-    let golden: serde_json::Value = serde_json::from_str(GOLDEN_SIM).expect("golden parses");
-    let get = |k: &str| -> Vec<f64> {
-        golden[k]
-            .as_array()
-            .expect("array")
-            .iter()
-            .map(|v| v.as_f64().expect("number"))
-            .collect()
     };
     assert_eq!(
         times,

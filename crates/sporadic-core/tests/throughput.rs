@@ -1,6 +1,6 @@
-//! Throughput report for the same engine run natively and in wasm32 (node), for the
-//! "wasm within 2× of native" comparison. Ignored by default and asserts nothing about
-//! speed (benchmarks, not timed tests); run in release:
+//! Timing reports for the same code natively and in wasm32 (node): Monte-Carlo path-steps per
+//! second, and SDP solve times (the 8 × 8 Lyapunov LMI, Example 1's LMI 23). Ignored by
+//! default and asserting nothing about speed (benchmarks, not timed tests); run in release:
 //!
 //!     cargo test --release -p sporadic-core --test throughput -- --ignored --nocapture
 //!     cargo test --release -p sporadic-core --target wasm32-unknown-unknown --test throughput -- --ignored --nocapture
@@ -70,6 +70,47 @@ fn monte_carlo_throughput_report() {
         },
         (paths * 2000) as f64 / best,
         best * 1e3
+    );
+    #[cfg(target_arch = "wasm32")]
+    wasm_bindgen_test::console_log!("{msg}");
+    #[cfg(not(target_arch = "wasm32"))]
+    println!("{msg}");
+}
+
+#[test]
+#[ignore = "a timing report, run on demand in release"]
+fn sdp_solve_time_report() {
+    use sporadic_core::lmi::{ObserverLmi, lyapunov_decay_certificate};
+    let (scenario, model) =
+        Scenario::from_json(include_str!("../../../assets/presets/example1.json")).expect("preset");
+    let (_, design) = prepare(&scenario).expect("design");
+    let lmi = ObserverLmi::new(&design);
+    // The 8 × 8 Lyapunov LMI of the solver test: A upper triangular with decay 0.5.
+    let a = nalgebra::DMatrix::from_fn(8, 8, |i, j| match (i, j) {
+        _ if i == j => -0.5 - 0.3 * i as f64,
+        _ if i < j => 0.3 * ((i + 2 * j) % 5) as f64 - 0.6,
+        _ => 0.0,
+    });
+    let mut best = (f64::INFINITY, f64::INFINITY);
+    for _ in 0..20 {
+        let t = Instant::now();
+        let c = lyapunov_decay_certificate(&a, 0.45, 1e-6).expect("solves");
+        best.0 = best.0.min(t.elapsed().as_secs_f64());
+        assert!(c.certified);
+        let t = Instant::now();
+        let s = lmi.solve(2.0, 0.1, model.margin).expect("solves");
+        best.1 = best.1.min(t.elapsed().as_secs_f64());
+        assert!(s.certified);
+    }
+    let msg = format!(
+        "{}: 8×8 Lyapunov LMI {:.2} ms, Example 1 LMI (23) {:.2} ms (best of 20, with the eigenvalue check)",
+        if cfg!(target_arch = "wasm32") {
+            "wasm32"
+        } else {
+            "native"
+        },
+        best.0 * 1e3,
+        best.1 * 1e3
     );
     #[cfg(target_arch = "wasm32")]
     wasm_bindgen_test::console_log!("{msg}");

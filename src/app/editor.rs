@@ -72,6 +72,7 @@ fn get_matrix_mut<'a>(s: &'a mut Scenario, key: &str) -> Option<&'a mut Rows> {
 struct Snapshot {
     scenario: Scenario,
     texts: BTreeMap<String, String>,
+    stash: Option<Scenario>,
 }
 
 /// The dimensions (n_p, m, p, q) of a scenario's plant.
@@ -291,6 +292,8 @@ impl Editor {
         s.plant.c = resized(&s.plant.c, d.p, d.n_p);
         s.plant.f = resized(&s.plant.f, d.p, d.q);
         s.exosystem.s = resized(&s.exosystem.s, d.q, d.q);
+        // A regulator set aside for the old dimensions does not fit the new ones either.
+        self.stash = None;
         if s.internal_model.is_some() || s.stabilizer.is_some() || s.observer.is_some() {
             s.internal_model = None;
             s.stabilizer = None;
@@ -358,14 +361,19 @@ impl Editor {
         if grouped {
             return;
         }
-        self.undo.push(Snapshot {
-            scenario: self.scenario.clone(),
-            texts: self.texts.clone(),
-        });
+        self.undo.push(self.snapshot());
         if self.undo.len() > 200 {
             self.undo.remove(0);
         }
         self.redo.clear();
+    }
+
+    fn snapshot(&self) -> Snapshot {
+        Snapshot {
+            scenario: self.scenario.clone(),
+            texts: self.texts.clone(),
+            stash: self.stash.clone(),
+        }
     }
 
     pub fn can_undo(&self) -> bool {
@@ -378,20 +386,14 @@ impl Editor {
 
     pub fn undo(&mut self) {
         if let Some(s) = self.undo.pop() {
-            self.redo.push(Snapshot {
-                scenario: self.scenario.clone(),
-                texts: self.texts.clone(),
-            });
+            self.redo.push(self.snapshot());
             self.restore(s);
         }
     }
 
     pub fn redo(&mut self) {
         if let Some(s) = self.redo.pop() {
-            self.undo.push(Snapshot {
-                scenario: self.scenario.clone(),
-                texts: self.texts.clone(),
-            });
+            self.undo.push(self.snapshot());
             self.restore(s);
         }
     }
@@ -399,6 +401,7 @@ impl Editor {
     fn restore(&mut self, s: Snapshot) {
         self.scenario = s.scenario;
         self.texts = s.texts;
+        self.stash = s.stash;
         self.last_edit = None;
         // Re-derive the parse errors of the restored texts.
         self.parse_errors.clear();
@@ -462,6 +465,37 @@ mod tests {
         e.redo();
         assert_eq!(e.text("plant.C").map(String::as_str), Some("oops"));
         assert!(e.error_for("plant.C").is_some());
+    }
+
+    #[test]
+    fn the_given_regulator_comes_back_after_undo_but_not_after_a_dimension_change() {
+        let mut e = Editor::new(example1());
+        e.set_automatic_regulator(true, 0.0);
+        e.set_automatic_regulator(false, 5.0);
+        assert!(e.scenario.internal_model.is_some());
+        e.undo();
+        assert!(e.scenario.internal_model.is_none());
+        e.set_automatic_regulator(false, 10.0);
+        assert!(
+            e.scenario.internal_model.is_some(),
+            "the set-aside regulator survives undo"
+        );
+        e.set_automatic_regulator(true, 15.0);
+        e.set_dims(
+            Dims {
+                n_p: 3,
+                m: 1,
+                p: 1,
+                q: 2,
+            },
+            20.0,
+        );
+        e.set_automatic_regulator(false, 25.0);
+        assert!(
+            e.scenario.internal_model.is_none(),
+            "a regulator for the old size is not restored"
+        );
+        assert!(e.is_valid());
     }
 
     #[test]

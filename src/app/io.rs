@@ -175,6 +175,8 @@ pub fn share_fragment(scenario_json: &str) -> String {
 #[derive(Debug, Default, PartialEq)]
 pub struct FragmentRequest {
     pub scenario_json: Option<String>,
+    /// The fragment had a `scenario=` part (whether or not it decoded).
+    pub has_scenario: bool,
     pub preset: Option<String>,
     /// `run=all`: check, synthesize and simulate once loaded (the browser smoke test).
     pub run_all: bool,
@@ -190,6 +192,7 @@ pub fn parse_fragment(fragment: &str) -> FragmentRequest {
         let (k, v) = part.split_once('=').unwrap_or((part, ""));
         match k {
             "scenario" => {
+                r.has_scenario = true;
                 r.scenario_json = base64::engine::general_purpose::URL_SAFE_NO_PAD
                     .decode(v.trim_end_matches('='))
                     .ok()

@@ -157,17 +157,28 @@ impl SporadicApp {
 
     fn apply_fragment(&mut self, fragment: &str) {
         let request = io::parse_fragment(fragment);
+        let mut problem = None;
         if let Some(json) = request.scenario_json {
             match Scenario::from_json(&json) {
                 Ok((s, _)) => self.editor.load(s),
-                Err(e) => self.error = Some(format!("share link: {e}")),
+                Err(e) => problem = Some(format!("share link: {e}")),
             }
+        } else if request.has_scenario {
+            problem =
+                Some("share link: the scenario in the link is not valid base64url JSON".into());
         }
         if let Some(name) = request.preset {
             match presets::by_key(&name) {
                 Some(s) => self.editor.load(s),
-                None => self.error = Some(format!("unknown preset {name:?}")),
+                None => problem = Some(format!("unknown preset {name:?}")),
             }
+        }
+        if let Some(p) = problem {
+            if request.run_all {
+                io::report_to_page("smoke", &format!("error: {p}"));
+            }
+            self.error = Some(p);
+            return;
         }
         if request.run_all {
             self.smoke_paths = request.paths.unwrap_or(64);
@@ -280,6 +291,7 @@ impl SporadicApp {
         self.runner.cancel();
         self.running = None;
         self.smoke = None;
+        self.live_dirty = false;
         self.message = Some("cancelled".into());
     }
 
@@ -296,17 +308,19 @@ impl SporadicApp {
                     let live = self.running.as_ref().is_some_and(|r| r.live);
                     self.running = None;
                     match *outcome {
-                        Ok(output) => self.store(output),
+                        Ok(output) => {
+                            self.store(output);
+                            self.advance_smoke();
+                        }
                         Err(e) => self.fail(format!("{e}")),
                     }
-                    if live && self.live_dirty {
-                        self.live_dirty = false;
+                    if live && std::mem::take(&mut self.live_dirty) && self.settings.live {
                         self.start(Action::Live);
                     }
-                    self.advance_smoke();
                 }
                 RunnerEvent::Failed { message, .. } => {
                     self.running = None;
+                    self.live_dirty = false;
                     self.fail(message);
                 }
             }
@@ -335,9 +349,6 @@ impl SporadicApp {
 
     fn advance_smoke(&mut self) {
         let Some(stage) = self.smoke else { return };
-        if self.error.is_some() {
-            return;
-        }
         match stage {
             Smoke::Check => {
                 self.smoke = Some(Smoke::Synthesize);

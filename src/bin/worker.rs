@@ -3,7 +3,7 @@
 
 #[cfg(target_arch = "wasm32")]
 fn main() {
-    use sporadic::runner::protocol::{FromWorker, ToWorker, serve};
+    use sporadic::runner::protocol::{FromWorker, ToWorker, decode, encode, serve};
     use wasm_bindgen::JsCast as _;
     use wasm_bindgen::prelude::*;
 
@@ -11,22 +11,16 @@ fn main() {
     let scope: web_sys::DedicatedWorkerGlobalScope = js_sys::global().unchecked_into();
     let reply = scope.clone();
     let post = move |m: FromWorker| {
-        if let Ok(text) = serde_json::to_string(&m) {
-            let _ = reply.post_message(&JsValue::from_str(&text));
+        if let Ok(bytes) = encode(&m) {
+            let _ = reply.post_message(&js_sys::Uint8Array::from(bytes.as_slice()));
         }
     };
     let post_for_jobs = post.clone();
     let on_message =
         Closure::<dyn FnMut(web_sys::MessageEvent)>::new(move |ev: web_sys::MessageEvent| {
             let mut send = post_for_jobs.clone();
-            let Some(text) = ev.data().as_string() else {
-                send(FromWorker::Error {
-                    id: None,
-                    message: "non-text message".into(),
-                });
-                return;
-            };
-            match serde_json::from_str::<ToWorker>(&text) {
+            let bytes = js_sys::Uint8Array::new(&ev.data()).to_vec();
+            match decode::<ToWorker>(&bytes) {
                 // Cancelling terminates this worker, so the token is never set here.
                 Ok(ToWorker::Run { id, job }) => {
                     serve(id, &job, &sporadic_core::CancelToken::new(), &mut send)

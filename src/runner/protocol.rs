@@ -1,5 +1,7 @@
-//! Messages between the app and its worker, as serde types (JSON strings over
-//! `postMessage` in the browser).
+//! Messages between the app and its worker, as serde types, encoded as CBOR bytes over
+//! `postMessage` in the browser. Not JSON: results carry NaN and ±∞ (an infeasible SDP's
+//! objective, a gap statistic with no gaps), which JSON cannot represent and would turn into
+//! `null`, failing the read on the other side.
 
 use serde::{Deserialize, Serialize};
 use sporadic_core::job::{Job, Outcome};
@@ -53,5 +55,67 @@ pub fn serve(
             id: Some(id),
             message: "the computation panicked".into(),
         }),
+    }
+}
+
+/// Encodes a message for `postMessage`.
+pub fn encode<T: Serialize>(message: &T) -> Result<Vec<u8>, String> {
+    let mut out = Vec::new();
+    ciborium::into_writer(message, &mut out).map_err(|e| e.to_string())?;
+    Ok(out)
+}
+
+/// Decodes a message received from `postMessage`.
+pub fn decode<T: for<'de> Deserialize<'de>>(bytes: &[u8]) -> Result<T, String> {
+    ciborium::from_reader(bytes).map_err(|e| e.to_string())
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use sporadic_core::CancelToken;
+    use sporadic_core::scenario::Scenario;
+
+    /// Every kind of outcome survives the worker's encoding, NaN and ∞ included.
+    #[test]
+    fn outcomes_round_trip_through_the_worker_encoding() {
+        let (scenario, _) = Scenario::from_json(include_str!("../../assets/presets/example1.json"))
+            .expect("preset");
+        let jobs = [
+            Job::Check {
+                scenario: scenario.clone(),
+            },
+            // Infeasible: clarabel reports a NaN objective.
+            Job::Synthesize {
+                scenario: scenario.clone(),
+                sampling_rate: Some(1.0),
+                decay_rate: Some(0.1),
+            },
+            Job::Simulate {
+                scenario: scenario.clone(),
+                overrides: sporadic_core::simulate::SimulationOverrides {
+                    paths: Some(3),
+                    horizon: Some(0.2),
+                    ..Default::default()
+                },
+            },
+            Job::Verify { scenario },
+        ];
+        for job in jobs {
+            let mut sent = Vec::new();
+            serve(7, &job, &CancelToken::new(), &mut |m| sent.push(m));
+            for m in sent {
+                let bytes = encode(&m).expect("encodes");
+                let back: FromWorker = decode(&bytes).expect("decodes");
+                // NaN ≠ NaN, so compare the re-encoded bytes.
+                assert_eq!(encode(&back).expect("encodes"), bytes);
+            }
+            let request = encode(&ToWorker::Run {
+                id: 1,
+                job: Box::new(job),
+            })
+            .expect("encodes");
+            let _: ToWorker = decode(&request).expect("decodes");
+        }
     }
 }

@@ -1,8 +1,9 @@
 //! The browser backend: a Web Worker (the `worker` binary, built by Trunk with a module
-//! loader shim) that runs one job at a time. Messages are JSON strings. The worker says
-//! `Ready` once its wasm is up, and nothing is sent before. Cancelling terminates the worker
-//! and starts a fresh one, which is prompt whatever the job is doing; a worker that dies
-//! (a trap in its wasm) turns the running job into a `Failed` event and is replaced.
+//! loader shim) that runs one job at a time. Messages are CBOR bytes (`protocol.rs`). The
+//! worker says `Ready` once its wasm is up, and nothing is sent before. Cancelling terminates
+//! the worker and starts a fresh one, which is prompt whatever the job is doing. A worker that
+//! dies (a trap in its wasm, or a loader that fails before `Ready`) turns the running or
+//! pending job into a `Failed` event and is replaced at the next job, not in a loop.
 
 use std::cell::{Cell, RefCell};
 use std::rc::Rc;
@@ -13,7 +14,7 @@ use wasm_bindgen::prelude::*;
 use web_sys::{ErrorEvent, MessageEvent, Worker, WorkerOptions, WorkerType};
 
 use super::RunnerEvent;
-use super::protocol::{FromWorker, ToWorker};
+use super::protocol::{FromWorker, ToWorker, decode, encode};
 
 /// The script Trunk generates next to the worker's wasm.
 const WORKER_LOADER: &str = "./worker_loader.js";
@@ -71,10 +72,8 @@ impl WebBackend {
             self.running.clone(),
         );
         let on_message = Closure::<dyn FnMut(MessageEvent)>::new(move |ev: MessageEvent| {
-            let Some(text) = ev.data().as_string() else {
-                return;
-            };
-            let event = match serde_json::from_str::<FromWorker>(&text) {
+            let bytes = js_sys::Uint8Array::new(&ev.data()).to_vec();
+            let event = match decode::<FromWorker>(&bytes) {
                 Ok(FromWorker::Ready) => {
                     log::info!("worker ready");
                     ready.set(true);
@@ -87,12 +86,13 @@ impl WebBackend {
                     running.set(None);
                     Some(RunnerEvent::Done { id, outcome })
                 }
-                Ok(FromWorker::Error { id, message }) => Some(RunnerEvent::Failed {
-                    id: id.unwrap_or(0),
-                    message,
-                }),
-                Err(e) => Some(RunnerEvent::Failed {
-                    id: running.get().unwrap_or(0),
+                // An error without an id concerns the job the worker is running.
+                Ok(FromWorker::Error { id, message }) => {
+                    let id = id.or_else(|| running.take());
+                    id.map(|id| RunnerEvent::Failed { id, message })
+                }
+                Err(e) => running.take().map(|id| RunnerEvent::Failed {
+                    id,
                     message: format!("unreadable worker message: {e}"),
                 }),
             };
@@ -127,8 +127,17 @@ impl WebBackend {
 
     fn flush(&mut self) {
         if self.dead.get() {
-            self.live = None;
-            self.spawn();
+            // Not respawned here: a loader that keeps failing would be restarted every frame.
+            if let Some(live) = self.live.take() {
+                live.worker.terminate();
+            }
+            if let Some((id, _)) = self.pending.take() {
+                self.inbox.borrow_mut().push(RunnerEvent::Failed {
+                    id,
+                    message: "the web worker could not start (see the browser console)".into(),
+                });
+            }
+            return;
         }
         if !self.ready.get() {
             return;
@@ -136,13 +145,17 @@ impl WebBackend {
         let (Some(live), Some((id, job))) = (&self.live, self.pending.take()) else {
             return;
         };
-        match serde_json::to_string(&ToWorker::Run {
+        match encode(&ToWorker::Run {
             id,
             job: Box::new(job),
         }) {
-            Ok(text) => {
+            Ok(bytes) => {
                 self.running.set(Some(id));
-                if let Err(e) = live.worker.post_message(&JsValue::from_str(&text)) {
+                if let Err(e) = live
+                    .worker
+                    .post_message(&js_sys::Uint8Array::from(bytes.as_slice()))
+                {
+                    self.running.set(None);
                     self.inbox.borrow_mut().push(RunnerEvent::Failed {
                         id,
                         message: format!("posting to the worker: {e:?}"),
@@ -151,12 +164,18 @@ impl WebBackend {
             }
             Err(e) => self.inbox.borrow_mut().push(RunnerEvent::Failed {
                 id,
-                message: format!("serializing the job: {e}"),
+                message: format!("encoding the job: {e}"),
             }),
         }
     }
 
     pub fn submit(&mut self, id: u64, job: Job) {
+        if self.live.is_none() || self.dead.get() {
+            if let Some(live) = self.live.take() {
+                live.worker.terminate();
+            }
+            self.spawn();
+        }
         self.pending = Some((id, job));
         self.flush();
     }

@@ -135,6 +135,9 @@ fn potrs<T: RealField + Copy>(
     let Some(ldb) = ld_ok(ldb, n, nrhs, b.len()) else {
         return -7;
     };
+    if n == 0 || nrhs == 0 {
+        return 0;
+    }
     let l = |i: usize, j: usize| match ul {
         Uplo::Lower => a[j * lda + i],
         Uplo::Upper => a[i * lda + j],
@@ -182,6 +185,9 @@ fn gesv<T: RealField + Copy>(
     let Some(ldb) = ld_ok(ldb, n, nrhs, b.len()) else {
         return -7;
     };
+    if n == 0 {
+        return 0;
+    }
     let mut info = 0;
     for j in 0..n {
         let mut p = j;
@@ -358,7 +364,11 @@ fn syevr<T: RealField + Copy>(
         let Some(eig) =
             nalgebra::SymmetricEigen::try_new(full, T::default_epsilon(), max_sweeps(nu))
         else {
-            return 1;
+            // Not converged (never seen on finite input): NaN with info = 0, as above.
+            w.iter_mut().take(nu).for_each(|x| *x = nan::<T>());
+            z.iter_mut().for_each(|x| *x = nan::<T>());
+            *m = nu as i32;
+            return 0;
         };
         (eig.eigenvalues, Some(eig.eigenvectors))
     } else {

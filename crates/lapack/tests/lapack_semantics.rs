@@ -713,3 +713,14 @@ fn non_finite_input_gives_nan_results_with_info_zero_never_a_failure_code() {
     assert_eq!(info, 0);
     assert!(s.iter().all(|x| x.is_nan()));
 }
+
+#[test]
+fn empty_systems_return_at_once() {
+    let mut info = -1;
+    let (mut a, mut b) = (vec![0.0; 1], vec![0.0; 1]);
+    unsafe { dpotrs(b'L', 0, 3, &a, 1, &mut b, 1, &mut info) };
+    assert_eq!(info, 0);
+    let mut ipiv = vec![0; 1];
+    unsafe { dgesv(0, 3, &mut a, 1, &mut ipiv, &mut b, 1, &mut info) };
+    assert_eq!(info, 0);
+}

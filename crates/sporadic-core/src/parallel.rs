@@ -28,11 +28,12 @@ where
     R: Send,
     F: Fn(usize) -> R + Sync,
 {
-    let threads = threads.clamp(1, count.max(1));
     #[cfg(not(target_arch = "wasm32"))]
-    if threads > 1 {
-        return map_threaded(count, threads, &f, on_done);
+    if threads.clamp(1, count.max(1)) > 1 {
+        return map_threaded(count, threads.min(count), &f, on_done);
     }
+    #[cfg(target_arch = "wasm32")]
+    let _ = threads; // one thread in the browser's worker
     map_sequential(count, &f, on_done)
 }
 

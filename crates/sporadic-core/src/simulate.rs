@@ -37,6 +37,9 @@ pub const LANES: usize = 32;
 /// Most Taylor terms of the event tables (θ ≤ 1/4 needs about 15).
 const MAX_TERMS: usize = 40;
 
+/// Most numbers the event tables may hold (160 MB).
+const MAX_TABLE_ENTRIES: usize = 20_000_000;
+
 /// Most paths, grid steps, and stored e_p values a run may have (docs/scenario.md, limits).
 pub const MAX_PATHS: usize = 100_000;
 pub const MAX_STEPS: usize = 200_000;
@@ -118,6 +121,18 @@ impl Propagator {
                 field: "simulation.step".into(),
                 message: format!(
                     "‖F_cl‖·h = {theta:.3e} is too stiff for this step; use a smaller step"
+                ),
+            });
+        }
+        // The tables hold (M + 1)(d² + K p (2d + p)) numbers; refuse what would not fit in a
+        // browser tab rather than run out of memory.
+        let entries = (m + 1) * (d * d + 2 * MAX_TERMS.min(20) * p * d + 20 * p * p);
+        if entries > MAX_TABLE_ENTRIES {
+            return Err(CoreError::Invalid {
+                field: "simulation.step".into(),
+                message: format!(
+                    "the closed loop is too stiff for this step (‖F_cl‖·h = {theta:.3e}: the event tables would need {} MB); use a smaller step",
+                    entries * 8 / 1_000_000
                 ),
             });
         }

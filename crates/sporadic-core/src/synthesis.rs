@@ -289,7 +289,9 @@ pub fn min_rate_with(
     }
     // Bisection between the last failure (or the necessary bound) and the best success.
     if let Some((mut hi, mut attempt_hi)) = best.take() {
-        while hi - lo > tol * hi {
+        // Relative to hi, but not below tol·γ: with lo = 0 (a bound γ + 2 max Re eig 𝔄 ≤ 0)
+        // a purely relative test would halve hi until it underflows.
+        while hi - lo > tol * hi.max(decay) {
             let mid = 0.5 * (lo + hi);
             let attempt = attempt_at(mid, &mut steps)?;
             if attempt.certified {

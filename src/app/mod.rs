@@ -92,8 +92,8 @@ pub struct SporadicApp {
     screenshot_requested: bool,
     shots: std::sync::mpsc::Receiver<std::sync::Arc<egui::ColorImage>>,
     shot_sender: std::sync::mpsc::Sender<std::sync::Arc<egui::ColorImage>>,
-    /// The series drawn in the last frame, for CSV export.
-    series_for_export: Vec<plots::Series>,
+    /// A CSV export of the plotted series was asked for: collect them on the next frame.
+    export_series: bool,
     /// Time spent in the last `ui` call (the app's own share of a frame), in ms.
     last_ui_ms: f32,
     /// Paths and horizon of the `run=all` Monte-Carlo.
@@ -139,7 +139,7 @@ impl SporadicApp {
             screenshot_requested: false,
             shots,
             shot_sender,
-            series_for_export: Vec::new(),
+            export_series: false,
             last_ui_ms: 0.0,
             smoke_paths: 64,
             smoke_horizon: 10.0,
@@ -452,12 +452,9 @@ impl SporadicApp {
                     ui.close();
                 }
                 if ui.button("Export plotted series (CSV)…").clicked() {
-                    let csv = plots::series_csv(&self.series_for_export);
-                    self.report(io::save_bytes(
-                        "sporadic-series.csv",
-                        "text/csv",
-                        csv.as_bytes(),
-                    ));
+                    // Collected while the plots draw on the next frame, then written.
+                    self.export_series = true;
+                    ui.ctx().request_repaint();
                     ui.close();
                 }
                 if ui.button("Save screenshot (PNG)…").clicked() {
@@ -656,7 +653,7 @@ impl SporadicApp {
         });
     }
 
-    fn central_ui(&mut self, ui: &mut egui::Ui, series: &mut Vec<plots::Series>) {
+    fn central_ui(&mut self, ui: &mut egui::Ui, series: &mut plots::SeriesSink) {
         ui.horizontal(|ui| {
             ui.selectable_value(&mut self.settings.tab, Tab::Plots, "Plots");
             ui.selectable_value(&mut self.settings.tab, Tab::Results, "Results");
@@ -782,7 +779,10 @@ impl eframe::App for SporadicApp {
             }
         }
         let now = ctx.input(|i| i.time);
-        let mut series = Vec::new();
+        let mut series = plots::SeriesSink {
+            enabled: std::mem::take(&mut self.export_series),
+            series: Vec::new(),
+        };
         egui::Panel::top("menu").show(ui, |ui| self.menu_ui(ui));
         egui::Panel::bottom("status").show(ui, |ui| self.status_ui(ui, frame_ms));
         let mut rates_changed = false;
@@ -804,7 +804,14 @@ impl eframe::App for SporadicApp {
                 self.start(Action::Live);
             }
         }
-        self.series_for_export = series;
+        if series.enabled {
+            let csv = plots::series_csv(&series.series);
+            self.report(io::save_bytes(
+                "sporadic-series.csv",
+                "text/csv",
+                csv.as_bytes(),
+            ));
+        }
         if std::mem::take(&mut self.screenshot_requested) {
             let tx = self.shot_sender.clone();
             let waker = ctx.clone();

@@ -1,7 +1,8 @@
 //! The plots (egui_plot): e_p over paths, y_p against y_w with the samples, the λ(γ) curve,
 //! E‖χ̃‖² on a log axis, the inter-sample gaps, and u with the plant states. Time plots share
 //! one linked time axis. Long series are decimated (min/max per bucket) to about twice the
-//! plot's width in pixels. Each plot's series are also collected for CSV export.
+//! plot's width in pixels. On the frame after an export is asked for, each plot also hands its
+//! full series to a [`SeriesSink`] for CSV; on other frames nothing is copied.
 
 use egui::{Color32, Id, Vec2b};
 use egui_plot::{
@@ -17,6 +18,31 @@ pub struct Series {
     pub plot: &'static str,
     pub name: String,
     pub points: Vec<[f64; 2]>,
+}
+
+/// Collects the plotted series when enabled (the frame that exports them), and costs nothing
+/// otherwise.
+#[derive(Debug, Default)]
+pub struct SeriesSink {
+    pub enabled: bool,
+    pub series: Vec<Series>,
+}
+
+impl SeriesSink {
+    pub fn add(
+        &mut self,
+        plot: &'static str,
+        name: impl Into<String>,
+        points: impl FnOnce() -> Vec<[f64; 2]>,
+    ) {
+        if self.enabled {
+            self.series.push(Series {
+                plot,
+                name: name.into(),
+                points: points(),
+            });
+        }
+    }
 }
 
 /// All series of the plots as CSV in long form: `plot,series,x,y`.
@@ -103,14 +129,10 @@ fn line(
     name: impl Into<String>,
     pts: Vec<[f64; 2]>,
     max: usize,
-    out: &mut Vec<Series>,
+    out: &mut SeriesSink,
 ) -> Line<'static> {
     let name = name.into();
-    out.push(Series {
-        plot,
-        name: name.clone(),
-        points: pts.clone(),
-    });
+    out.add(plot, name.clone(), || pts.clone());
     Line::new(name, PlotPoints::from(decimate(&pts, max)))
 }
 
@@ -119,7 +141,7 @@ fn component_series(time: &[f64], data: &[Vec<f64>], i: usize) -> Vec<[f64; 2]> 
 }
 
 /// e_p: a few paths, the Monte-Carlo mean with its 5–95 % band, the exact mean.
-pub fn e_p_plot_ui(ui: &mut egui::Ui, sim: &SimulationReport, height: f32, out: &mut Vec<Series>) {
+pub fn e_p_plot_ui(ui: &mut egui::Ui, sim: &SimulationReport, height: f32, out: &mut SeriesSink) {
     let max = budget(ui);
     let stats = &sim.observer.statistics;
     let p = stats.mean_e_p.first().map_or(0, Vec::len);
@@ -142,16 +164,8 @@ pub fn e_p_plot_ui(ui: &mut egui::Ui, sim: &SimulationReport, height: f32, out: 
                 }
                 let lo = component_series(&sim.time, &stats.quantiles.p05, i);
                 let hi = component_series(&sim.time, &stats.quantiles.p95, i);
-                out.push(Series {
-                    plot: "e_p",
-                    name: format!("p05{suffix}"),
-                    points: lo.clone(),
-                });
-                out.push(Series {
-                    plot: "e_p",
-                    name: format!("p95{suffix}"),
-                    points: hi.clone(),
-                });
+                out.add("e_p", format!("p05{suffix}"), || lo.clone());
+                out.add("e_p", format!("p95{suffix}"), || hi.clone());
                 let step = (lo.len() / max.max(1)).max(1);
                 let xs: Vec<f64> = lo.iter().step_by(step).map(|p| p[0]).collect();
                 let ylo: Vec<f64> = lo.iter().step_by(step).map(|p| p[1]).collect();
@@ -192,7 +206,7 @@ pub fn tracking_plot_ui(
     ui: &mut egui::Ui,
     sim: &SimulationReport,
     height: f32,
-    out: &mut Vec<Series>,
+    out: &mut SeriesSink,
 ) {
     let max = budget(ui);
     let Some(path) = sim.observer.displayed.first() else {
@@ -230,10 +244,8 @@ pub fn tracking_plot_ui(
                 .iter()
                 .map(|j| [j.time, j.measured_y_p[i]])
                 .collect();
-            out.push(Series {
-                plot: "tracking",
-                name: format!("y_p(t_k) sampled{suffix}"),
-                points: samples.clone(),
+            out.add("tracking", format!("y_p(t_k) sampled{suffix}"), || {
+                samples.clone()
             });
             pu.points(
                 Points::new(
@@ -254,7 +266,7 @@ pub fn input_states_plot_ui(
     ui: &mut egui::Ui,
     sim: &SimulationReport,
     height: f32,
-    out: &mut Vec<Series>,
+    out: &mut SeriesSink,
 ) {
     let max = budget(ui);
     let Some(path) = sim.observer.displayed.first() else {
@@ -310,14 +322,12 @@ pub fn second_moment_plot_ui(
     ui: &mut egui::Ui,
     sim: &SimulationReport,
     height: f32,
-    out: &mut Vec<Series>,
+    out: &mut SeriesSink,
 ) {
     let max = budget(ui);
-    let record = |name: &str, ys: &[f64], out: &mut Vec<Series>| {
-        out.push(Series {
-            plot: "second_moment",
-            name: name.to_string(),
-            points: sim.time.iter().zip(ys).map(|(t, y)| [*t, *y]).collect(),
+    let record = |name: &str, ys: &[f64], out: &mut SeriesSink| {
+        out.add("second_moment", name.to_string(), || {
+            sim.time.iter().zip(ys).map(|(t, y)| [*t, *y]).collect()
         });
         decimate(&log_points(&sim.time, ys), max)
     };
@@ -376,7 +386,7 @@ pub fn second_moment_plot_ui(
 }
 
 /// Inter-sample gaps, with the exponential density λ e^{−λx} the theory assumes.
-pub fn gaps_plot_ui(ui: &mut egui::Ui, sim: &SimulationReport, height: f32, out: &mut Vec<Series>) {
+pub fn gaps_plot_ui(ui: &mut egui::Ui, sim: &SimulationReport, height: f32, out: &mut SeriesSink) {
     let g = &sim.gap_histogram;
     let bars: Vec<Bar> = g
         .counts
@@ -384,15 +394,12 @@ pub fn gaps_plot_ui(ui: &mut egui::Ui, sim: &SimulationReport, height: f32, out:
         .enumerate()
         .map(|(k, c)| Bar::new((k as f64 + 0.5) * g.bin_width, *c as f64).width(g.bin_width * 0.95))
         .collect();
-    out.push(Series {
-        plot: "gaps",
-        name: "count".into(),
-        points: g
-            .counts
+    out.add("gaps", "count", || {
+        g.counts
             .iter()
             .enumerate()
             .map(|(k, c)| [(k as f64 + 0.5) * g.bin_width, *c as f64])
-            .collect(),
+            .collect()
     });
     let rate = sim.process.rate();
     let density: Vec<[f64; 2]> = (0..=100)
@@ -401,10 +408,8 @@ pub fn gaps_plot_ui(ui: &mut egui::Ui, sim: &SimulationReport, height: f32, out:
             [x, g.samples as f64 * g.bin_width * rate * (-rate * x).exp()]
         })
         .collect();
-    out.push(Series {
-        plot: "gaps",
-        name: "exponential density × samples × bin".into(),
-        points: density.clone(),
+    out.add("gaps", "exponential density × samples × bin", || {
+        density.clone()
     });
     Plot::new("gaps_plot")
         .legend(Legend::default())
@@ -426,7 +431,7 @@ pub fn curve_plot_ui(
     curve: &CurveReport,
     current: (f64, f64),
     height: f32,
-    out: &mut Vec<Series>,
+    out: &mut SeriesSink,
 ) {
     let lmi: Vec<[f64; 2]> = curve
         .points
@@ -443,21 +448,9 @@ pub fn curve_plot_ui(
         .iter()
         .filter_map(|p| Some([p.ms_decay_rate?, p.sampling_rate_min?]))
         .collect();
-    out.push(Series {
-        plot: "curve",
-        name: "LMI minimum λ".into(),
-        points: lmi.clone(),
-    });
-    out.push(Series {
-        plot: "curve",
-        name: "bound for every design".into(),
-        points: bound.clone(),
-    });
-    out.push(Series {
-        plot: "curve",
-        name: "exact rate of each design".into(),
-        points: exact.clone(),
-    });
+    out.add("curve", "LMI minimum λ", || lmi.clone());
+    out.add("curve", "bound for every design", || bound.clone());
+    out.add("curve", "exact rate of each design", || exact.clone());
     Plot::new("curve_plot")
         .legend(Legend::default())
         .height(height)
@@ -515,5 +508,23 @@ mod tests {
         assert_eq!(d.last(), pts.last());
         assert!(d.iter().any(|p| p[1] == 9.0) && d.iter().any(|p| p[1] == -4.0));
         assert!(d.windows(2).all(|w| w[0][0] <= w[1][0]), "x stays sorted");
+    }
+
+    #[test]
+    fn series_are_copied_only_when_an_export_asks_for_them() {
+        let mut idle = SeriesSink::default();
+        idle.add("e_p", "mean", || {
+            panic!("a disabled sink must not build the series")
+        });
+        assert!(idle.series.is_empty());
+        let mut export = SeriesSink {
+            enabled: true,
+            series: Vec::new(),
+        };
+        export.add("e_p", "mean", || vec![[0.0, 1.0], [0.5, -2.0]]);
+        assert_eq!(
+            series_csv(&export.series),
+            "plot,series,x,y\ne_p,mean,0,1\ne_p,mean,0.5,-2\n"
+        );
     }
 }

@@ -40,20 +40,21 @@ def extended_matrices(s):
     return Aext, H2
 
 
-def lmi_expr(Aext, H2, P1, P2, Qb, Rb, gamma, lam):
+def lmi_blocks(Aext, H2, P1, P2, Qb, Rb, gamma, lam):
+    """The blocks of Theorem 1's LMI, for variables (cvxpy) or values (numpy) alike."""
     b11 = P1 @ Aext - Qb @ H2
     b11 = b11 + b11.T + gamma * P1
     b12 = -Aext.T @ H2.T @ P2 + H2.T @ Rb.T - Qb
     b22 = Rb + Rb.T + (gamma - lam) * P2
-    return cp.bmat([[b11, b12], [b12.T, b22]])
+    return [[b11, b12], [b12.T, b22]]
 
 
-def lmi_value(Aext, H2, P1, P2, Qb, Rb, gamma, lam):
-    b11 = P1 @ Aext - Qb @ H2
-    b11 = b11 + b11.T + gamma * P1
-    b12 = -Aext.T @ H2.T @ P2 + H2.T @ Rb.T - Qb
-    b22 = Rb + Rb.T + (gamma - lam) * P2
-    return np.block([[b11, b12], [b12.T, b22]])
+def lmi_expr(*args):
+    return cp.bmat(lmi_blocks(*args))
+
+
+def lmi_value(*args):
+    return np.block(lmi_blocks(*args))
 
 
 def feasibility(Aext, H2, lam, gamma):

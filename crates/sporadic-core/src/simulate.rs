@@ -634,9 +634,12 @@ fn run_batch_impl<const FMA: bool>(
     let record_displayed = |s: &[f64], displayed: &mut [DisplayedPath]| {
         for (dp, &l) in displayed.iter_mut().zip(&displayed_here) {
             let col = DVector::from_fn(d, |i, _| s[i * LANES + l]);
-            dp.e_p.push(rows_of_vec(&(&out.y_p - &out.y_w), &col));
-            dp.y_p.push(rows_of_vec(&out.y_p, &col));
-            dp.y_w.push(rows_of_vec(&out.y_w, &col));
+            let y_p = rows_of_vec(&out.y_p, &col);
+            let y_w = rows_of_vec(&out.y_w, &col);
+            dp.e_p
+                .push(y_p.iter().zip(&y_w).map(|(a, b)| a - b).collect());
+            dp.y_p.push(y_p);
+            dp.y_w.push(y_w);
             dp.u.push(rows_of_vec(&out.u, &col));
             dp.x_p.push(rows_of_vec(&out.x_p, &col));
         }

@@ -10,9 +10,9 @@ pub mod presets;
 pub mod results;
 
 use serde::{Deserialize, Serialize};
+use sporadic_core::SimulationOverrides;
 use sporadic_core::job::{Job, JobOutput};
 use sporadic_core::scenario::Scenario;
-use sporadic_core::simulate::SimulationOverrides;
 
 use crate::runner::{Runner, RunnerEvent};
 use editor::Editor;

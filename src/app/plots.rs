@@ -9,7 +9,7 @@ use egui_plot::{
     Bar, BarChart, FilledArea, GridInput, GridMark, HoverPosition, Legend, Line, LineStyle,
     MarkerShape, Plot, PlotPoints, Points,
 };
-use sporadic_core::simulate::SimulationReport;
+use sporadic_core::SimulationReport;
 use sporadic_core::synthesis::CurveReport;
 
 /// One plotted series, kept for export.

@@ -18,7 +18,7 @@ pub struct Results {
     pub min_rate: Option<MinRateReport>,
     pub curve: Option<CurveReport>,
     pub verify: Option<VerifyReport>,
-    pub simulation: Option<sporadic_core::simulate::SimulationReport>,
+    pub simulation: Option<sporadic_core::SimulationReport>,
 }
 
 const GOOD: Color32 = Color32::from_rgb(40, 150, 60);

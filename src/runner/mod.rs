@@ -10,8 +10,8 @@ mod native;
 #[cfg(target_arch = "wasm32")]
 mod web;
 
+use sporadic_core::Progress;
 use sporadic_core::job::{Job, Outcome};
-use sporadic_core::synthesis::Progress;
 
 /// What the runner reports back.
 #[derive(Clone, Debug)]

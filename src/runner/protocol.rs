@@ -4,8 +4,8 @@
 //! `null`, failing the read on the other side.
 
 use serde::{Deserialize, Serialize};
+use sporadic_core::Progress;
 use sporadic_core::job::{Job, Outcome};
-use sporadic_core::synthesis::Progress;
 
 #[derive(Clone, Debug, Serialize, Deserialize)]
 #[serde(tag = "type", rename_all = "snake_case")]
@@ -93,7 +93,7 @@ mod tests {
             },
             Job::Simulate {
                 scenario: scenario.clone(),
-                overrides: sporadic_core::simulate::SimulationOverrides {
+                overrides: sporadic_core::SimulationOverrides {
                     paths: Some(3),
                     horizon: Some(0.2),
                     ..Default::default()

@@ -11,8 +11,9 @@ use clap::{Parser, Subcommand};
 use serde_json::{Map, Value, json};
 use sporadic_core::job::{Job, JobOutput, run, solver_identity};
 use sporadic_core::scenario::{Scenario, parse_scenario};
-use sporadic_core::simulate::{SimulationOverrides, SimulationReport};
-use sporadic_core::{CancelToken, CoreError};
+use sporadic_core::{
+    CancelToken, CoreError, ErrorKind, Progress, SimulationOverrides, SimulationReport,
+};
 
 #[derive(Parser, Debug)]
 #[command(
@@ -117,15 +118,104 @@ enum Failure {
 
 impl From<CoreError> for Failure {
     fn from(e: CoreError) -> Self {
-        match e {
-            CoreError::Shape { .. }
-            | CoreError::Invalid { .. }
-            | CoreError::Assumption { .. }
-            | CoreError::Design(_) => Failure::Input(e.to_string()),
-            CoreError::Numerical(_) | CoreError::Solver(_) | CoreError::Cancelled => {
-                Failure::Internal(e.to_string())
-            }
+        match e.kind() {
+            ErrorKind::Input => Failure::Input(e.to_string()),
+            ErrorKind::Internal | ErrorKind::Cancelled => Failure::Internal(e.to_string()),
         }
+    }
+}
+
+/// The scenario or job field each flag sets: a core error about that field also names the
+/// flag the value came from ("simulation.paths (--paths): …").
+const FLAG_FIELDS: &[(&str, &str)] = &[
+    ("--sampling-rate", "sampling.rate"),
+    ("--decay-rate", "synthesis.decay_rate"),
+    ("--decay-from", "curve.decay_from"),
+    ("--decay-to", "curve.decay_to"),
+    ("--points", "curve.points"),
+    ("--threads", "threads"),
+    ("--paths", "simulation.paths"),
+    ("--horizon", "simulation.horizon"),
+    ("--step", "simulation.step"),
+    ("--seed", "simulation.seed"),
+    ("--shape", "simulation.process.shape"),
+    ("--displayed-paths", "simulation.displayed_paths"),
+];
+
+/// The flags of a command that were given.
+fn given_flags(command: &Command) -> Vec<&'static str> {
+    let mut out = Vec::new();
+    let mut add = |given: bool, flag: &'static str| {
+        if given {
+            out.push(flag)
+        }
+    };
+    match command {
+        Command::Check { .. } | Command::Verify { .. } => {}
+        Command::Synth {
+            sampling_rate,
+            decay_rate,
+            ..
+        } => {
+            add(sampling_rate.is_some(), "--sampling-rate");
+            add(decay_rate.is_some(), "--decay-rate");
+        }
+        Command::MaxDecay { sampling_rate, .. } => add(sampling_rate.is_some(), "--sampling-rate"),
+        Command::MinRate { .. } => add(true, "--decay-rate"),
+        Command::Curve { threads, .. } => {
+            add(true, "--decay-from");
+            add(true, "--decay-to");
+            add(true, "--points");
+            add(threads.is_some(), "--threads");
+        }
+        Command::Simulate {
+            paths,
+            horizon,
+            seed,
+            step,
+            shape,
+            threads,
+            displayed_paths,
+            ..
+        } => {
+            add(paths.is_some(), "--paths");
+            add(horizon.is_some(), "--horizon");
+            add(seed.is_some(), "--seed");
+            add(step.is_some(), "--step");
+            add(shape.is_some(), "--shape");
+            add(threads.is_some(), "--threads");
+            add(displayed_paths.is_some(), "--displayed-paths");
+        }
+    }
+    out
+}
+
+/// A core error whose field a given flag set, with the flag added to the field.
+fn name_flag(e: CoreError, given: &[&str]) -> CoreError {
+    let flag = e.field().and_then(|field| {
+        FLAG_FIELDS
+            .iter()
+            .find(|(flag, f)| *f == field && given.contains(flag))
+            .map(|(flag, _)| *flag)
+    });
+    match (flag, e) {
+        (Some(flag), CoreError::Invalid { field, message }) => CoreError::Invalid {
+            field: format!("{field} ({flag})"),
+            message,
+        },
+        (
+            Some(flag),
+            CoreError::Shape {
+                field,
+                expected,
+                got,
+            },
+        ) => CoreError::Shape {
+            field: format!("{field} ({flag})"),
+            expected,
+            got,
+        },
+        (_, e) => e,
     }
 }
 
@@ -293,12 +383,13 @@ enum Answer {
 
 fn execute(cli: Cli) -> Result<Answer, Failure> {
     let csv = matches!(&cli.command, Command::Simulate { format, .. } if format == "csv");
+    let given = given_flags(&cli.command);
     let job = job_of(cli.command)?;
     let cancel = CancelToken::new();
-    let mut progress = |p: sporadic_core::synthesis::Progress| {
+    let mut progress = |p: Progress| {
         eprintln!("[{:3.0}%] {}", p.fraction * 100.0, p.message);
     };
-    let output = run(&job, &cancel, &mut progress)?;
+    let output = run(&job, &cancel, &mut progress).map_err(|e| name_flag(e, &given))?;
     if let (true, JobOutput::Simulation(r)) = (csv, &output) {
         return Ok(Answer::Text(simulation_csv(r)));
     }

@@ -12,19 +12,19 @@ use std::hint::black_box;
 
 use criterion::{Criterion, Throughput, criterion_group, criterion_main};
 use sporadic_core::CancelToken;
+use sporadic_core::SimulationOverrides;
 use sporadic_core::closed_loop::{FrontEnd, closed_loop};
-use sporadic_core::job::prepare;
+use sporadic_core::engine::{EngineRequest, run_engine};
+use sporadic_core::job::{Job, JobOutput, prepare, run};
 use sporadic_core::sampling::SamplingProcess;
+use sporadic_core::sampling::draw_events;
 use sporadic_core::scenario::Scenario;
-use sporadic_core::simulate::{
-    EngineRequest, SimulationOverrides, draw_events, run_engine, simulate,
-};
 
 const EXAMPLE1: &str = include_str!("../../../assets/presets/example1-published.json");
 
 fn benches(c: &mut Criterion) {
-    let (scenario, _) = Scenario::from_json(EXAMPLE1).expect("preset");
-    let (model, design) = prepare(&scenario).expect("design");
+    let (scenario, model) = Scenario::from_json(EXAMPLE1).expect("preset");
+    let design = prepare(&model).expect("design");
     let (q, w) = model.observer.clone().expect("observer");
     let cl = closed_loop(&design, Some((&q, &w)), &design.plant, FrontEnd::Observer).expect("loop");
     let s0 = cl.initial_state(
@@ -66,15 +66,21 @@ fn benches(c: &mut Criterion) {
             })
         });
     }
-    let overrides = SimulationOverrides {
-        paths: Some(paths),
-        threads: Some(2),
-        ..Default::default()
+    let job = Job::Simulate {
+        scenario,
+        overrides: SimulationOverrides {
+            paths: Some(paths),
+            threads: Some(2),
+            ..Default::default()
+        },
     };
     group.bench_function("simulate_job_threads_2", |b| {
         b.iter(|| {
             black_box(
-                simulate(&scenario, &overrides, &CancelToken::new(), &mut |_| {}).expect("runs"),
+                match run(&job, &CancelToken::new(), &mut |_| {}).expect("runs") {
+                    JobOutput::Simulation(r) => r,
+                    _ => unreachable!("a simulation job answers with a simulation report"),
+                },
             )
         })
     });

@@ -15,6 +15,7 @@ use sporadic_core::design::design;
 use sporadic_core::lmi::ObserverLmi;
 use sporadic_core::scenario::Scenario;
 use sporadic_core::synthesis::{DecayGrid, curve, max_decay, synthesize};
+use sporadic_core::{DecayRate, SamplingRate};
 
 const EXAMPLE1: &str = include_str!("../../../assets/presets/example1.json");
 
@@ -24,17 +25,31 @@ fn benches(c: &mut Criterion) {
     let lmi = ObserverLmi::new(&d);
     let margin = model.margin;
     c.bench_function("lmi_solve", |b| {
-        b.iter(|| black_box(lmi.solve(2.0, 0.1, margin).expect("solve")))
+        b.iter(|| {
+            black_box(
+                lmi.solve(SamplingRate(2.0), DecayRate(0.1), margin)
+                    .expect("solve"),
+            )
+        })
     });
     c.bench_function("synthesize", |b| {
-        b.iter(|| black_box(synthesize(&d, 2.0, 0.1, margin).expect("synth")))
+        b.iter(|| {
+            black_box(synthesize(&d, SamplingRate(2.0), DecayRate(0.1), margin).expect("synth"))
+        })
     });
     let mut group = c.benchmark_group("slow");
     group.sample_size(10);
     group.bench_function("max_decay_lambda_2", |b| {
         b.iter(|| {
             black_box(
-                max_decay(&d, 2.0, margin, &CancelToken::new(), &mut |_| {}).expect("max decay"),
+                max_decay(
+                    &d,
+                    SamplingRate(2.0),
+                    margin,
+                    &CancelToken::new(),
+                    &mut |_| {},
+                )
+                .expect("max decay"),
             )
         })
     });

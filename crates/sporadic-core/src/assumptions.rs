@@ -1,4 +1,4 @@
-//! The standing assumptions of MATH.md §1 as a report, not a panic: PBH stabilizability and
+//! The standing assumptions of docs/math.md §1 as a report, not a panic: PBH stabilizability and
 //! detectability of the plant, non-resonance of the plant with the exosystem, neutral
 //! stability of S (with Jordan blocks reported and allowed), and the regulator equations
 //! X_p S = A_p X_p + B_p R + E_p, C_p X_p = F_p.
@@ -23,7 +23,7 @@ pub struct Check {
     pub detail: String,
 }
 
-/// Solution of the regulator equations (MATH.md eq. 4).
+/// Solution of the regulator equations (docs/math.md §1, [eq:4]).
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 pub struct RegulatorEquations {
     /// X_p (n_p × q): the manifold x_p = X_p w on which e_p = 0.
@@ -159,7 +159,7 @@ pub fn exosystem_modes(s: &DMatrix<f64>) -> Result<ExosystemModes> {
     Ok(ExosystemModes { modes })
 }
 
-/// Runs every check of MATH.md §1 on a validated model.
+/// Runs every check of docs/math.md §1 on a validated model.
 pub fn check_assumptions(model: &Model) -> Result<AssumptionReport> {
     let Plant { a, b, c, .. } = &model.plant;
     let mut checks = Vec::new();

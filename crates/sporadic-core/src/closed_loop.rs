@@ -1,7 +1,7 @@
-//! The closed loop in the original coordinates (MATH.md §8), shared by the exact moments and
-//! the Monte-Carlo: state s = (x_p, ζ, z, χ₁, χ₂, w), linear flow s' = F_cl s between samples
-//! and linear jump s⁺ = J s at each sample, plus the linear read-outs e_p = C_p x_p − F_p w,
-//! u and χ̃ (the error coordinates of MATH.md §5).
+//! The closed loop in the original coordinates (docs/math.md §8), shared by the exact moments
+//! and the Monte-Carlo: state s = (x_p, ζ, z, χ₁, χ₂, w), linear flow s' = F_cl s between
+//! samples and linear jump s⁺ = J s at each sample, plus the linear read-outs
+//! e_p = C_p x_p − F_p w, u and χ̃ (the error coordinates of docs/math.md §5).
 //!
 //! The hybrid observer can be replaced by the zero-order-hold baseline: the internal model is
 //! then fed ê_p = e_p(t_k), the last sample held, with state s = (x_p, ζ, z, y_hold, w).
@@ -40,15 +40,12 @@ pub struct StateLayout {
 /// F_cl, J and the read-outs of one closed loop.
 #[derive(Clone, Debug)]
 pub struct ClosedLoop {
-    pub front_end: FrontEnd,
     pub layout: StateLayout,
     /// F_cl: s' = F_cl s between samples.
     pub flow: DMatrix<f64>,
-    /// J: s⁺ = J s at a sample (measurement noise enters through `jump_noise`).
+    /// J: s⁺ = J s at a sample; a noise sample v on the measured y_p adds v to the sampled
+    /// components (`layout.chi2`).
     pub jump: DMatrix<f64>,
-    /// The column through which a noise sample v on the measured y_p enters at a jump:
-    /// s⁺ = J s + jump_noise · v (p columns).
-    pub jump_noise: DMatrix<f64>,
     /// e_p = C_p x_p − F_p w (p × dim), with the *true* plant's C_p.
     pub error_output: DMatrix<f64>,
     /// u = C_ζ ζ + D_ζ K z (m × dim).
@@ -127,7 +124,6 @@ pub fn closed_loop(
     // z' = G1 z + G2 ê_p
     put(&mut flow, &lay.z, &lay.z, &im.g1);
     let mut jump = DMatrix::identity(dim, dim);
-    let mut jump_noise = DMatrix::zeros(dim, p);
     match front_end {
         FrontEnd::Observer => {
             let Some((q, w)) = observer else {
@@ -159,12 +155,6 @@ pub fn closed_loop(
     }
     put(&mut jump, &lay.chi2, &lay.x_p, &plant.c);
     put(&mut jump, &lay.chi2, &lay.w, &-&plant.f);
-    put(
-        &mut jump_noise,
-        &lay.chi2,
-        &(0..p),
-        &DMatrix::identity(p, p),
-    );
     // w' = S w
     put(&mut flow, &lay.w, &lay.w, &design.exosystem);
 
@@ -201,11 +191,9 @@ pub fn closed_loop(
         _ => None,
     };
     Ok(ClosedLoop {
-        front_end,
         layout,
         flow,
         jump,
-        jump_noise,
         error_output,
         input_output,
         chi_tilde,

@@ -1,14 +1,13 @@
-//! The regulator around the hybrid observer (MATH.md §2–4): the internal model (G1, G2, K),
+//! The regulator around the hybrid observer (docs/math.md §2–4): the internal model (G1, G2, K),
 //! the stabilizer (A_ζ, B_ζ, C_ζ, D_ζ) by eigenvalue placement on the cascade, and the
-//! extended matrices 𝔄, 𝔅_c, H2, 𝔄_c with Property 1. Also the closed-loop flow F_cl and
-//! jump of MATH.md §8 in the original coordinates, which the exact moments and the
-//! Monte-Carlo share.
+//! extended matrices 𝔄, 𝔅_c, H2, 𝔄_c with Property 1. (The closed-loop flow F_cl of §8 in
+//! the original coordinates is built from these in `closed_loop.rs`.)
 //!
 //! Automatic design. The internal model has one copy of the exosystem's minimal polynomial
 //! per error channel, in controllable companion form (so (G1, G2) is controllable), and K
 //! reads the first state of each copy (K = [1 0] for the paper's examples), or another K
 //! from a fixed list when that one leaves the cascade undetectable. The stabilizer is the
-//! observer-based controller of MATH.md §4 with both gains from a *shifted LQR*: C_ζ = −K_c
+//! observer-based controller of docs/math.md §4 with both gains from a *shifted LQR*: C_ζ = −K_c
 //! with K_c from the Riccati equation of (A + β_c I, B) and B_ζ = L from the dual equation of
 //! (A + β_o I, Cᵀ), weights Q = I, R = I. A shifted LQR guarantees decay > β_c for A + B C_ζ
 //! and > β_o for A − B_ζ C, for any m and p, and by separation σ(𝔄_c) is their union.
@@ -19,6 +18,7 @@ use serde::{Deserialize, Serialize};
 use crate::assumptions::{exosystem_modes, format_eigenvalue, pbh_failure};
 use crate::error::{CoreError, Result};
 use crate::linalg::{block, block_diag, care, solve_sylvester, spectral_abscissa};
+use crate::rates::SamplingRate;
 use crate::scenario::{Dimensions, Model, Plant, Rows, check_closed_loop_size, rows_of};
 
 /// (G1, G2, K) with where it came from.
@@ -43,7 +43,7 @@ pub struct Stabilizer {
     pub c: DMatrix<f64>,
     pub d: DMatrix<f64>,
     pub automatic: bool,
-    /// −max Re eig(A + B C_ζ) of the cascade (MATH.md §4).
+    /// −max Re eig(A + B C_ζ) of the cascade (docs/math.md §4).
     pub control_decay: f64,
     /// −max Re eig(A − B_ζ C) of the cascade.
     pub estimation_decay: f64,
@@ -69,8 +69,6 @@ pub struct Design {
     pub plant: Plant,
     /// S
     pub exosystem: DMatrix<f64>,
-    /// λ
-    pub sampling_rate: f64,
     pub internal_model: InternalModel,
     pub stabilizer: Stabilizer,
     /// n = n_p + n_ζ + n_z
@@ -93,7 +91,7 @@ pub struct Design {
     pub extended_closed_loop: DMatrix<f64>,
     /// −max Re eig 𝔄_c (β; > 0 iff Hurwitz)
     pub extended_closed_loop_decay: f64,
-    /// max Re eig 𝔄: every observer of this structure needs λ ≥ γ + 2 · this (MATH.md §7).
+    /// max Re eig 𝔄: every observer of this structure needs λ ≥ γ + 2 · this (docs/math.md §7).
     pub extended_abscissa: f64,
     /// Present when 𝔄_c is Hurwitz (then the Sylvester equation has a unique solution).
     pub property1: Option<Property1>,
@@ -108,6 +106,12 @@ impl Design {
     /// n_z
     pub fn internal_model_states(&self) -> usize {
         self.internal_model.g1.nrows()
+    }
+
+    /// λ − 2 max Re eig 𝔄: no (Q, W) of this structure has a larger mean-square rate at λ
+    /// (docs/math.md §7).
+    pub fn best_possible_ms_decay_rate(&self, rate: SamplingRate) -> f64 {
+        rate.get() - 2.0 * self.extended_abscissa
     }
 
     /// The design is usable for synthesis: 𝔄_c Hurwitz.
@@ -199,7 +203,7 @@ pub fn companion(coeffs: &[f64]) -> (DMatrix<f64>, DMatrix<f64>) {
     (g1, g2)
 }
 
-/// The cascade of MATH.md §4 that the stabilizer must stabilize:
+/// The cascade of docs/math.md §4 that the stabilizer must stabilize:
 /// A = [[A_p, B_p D_ζ K], [G2 C_p, G1]], B = [[B_p], [0]], C = [0, K].
 pub fn cascade(
     plant: &Plant,
@@ -314,7 +318,7 @@ pub fn design(model: &Model) -> Result<Design> {
     let (ca, cb, cc) = cascade(plant, g1, g2, k, &feedthrough);
     let stabilizer = match given_stabilizer {
         Some((a, b, c, d)) => {
-            // MATH.md §4's construction has n_ζ = n_p + n_z; a given stabilizer of another size
+            // docs/math.md §4's construction has n_ζ = n_p + n_z; a given stabilizer of another size
             // is accepted (the decays of the cascade are then not defined).
             let control_decay = if c.ncols() == ca.nrows() {
                 -spectral_abscissa(&(&ca + &cb * &c))?
@@ -383,7 +387,7 @@ fn place_stabilizer(
     })
 }
 
-/// The extended matrices of MATH.md §3 and Property 1.
+/// The extended matrices of docs/math.md §3 and Property 1.
 fn extended(
     model: &Model,
     internal_model: InternalModel,
@@ -433,7 +437,6 @@ fn extended(
         dims: model.dims,
         plant: plant.clone(),
         exosystem: model.exosystem.clone(),
-        sampling_rate: model.sampling_rate,
         internal_model,
         stabilizer,
         n,

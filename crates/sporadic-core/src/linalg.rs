@@ -54,6 +54,18 @@ pub fn symmetric_eigenvalues(a: &DMatrix<f64>) -> Result<Vec<f64>> {
     Ok(v)
 }
 
+/// Position of entry (i, j), i ≤ j, of the upper triangle of a symmetric matrix stored column
+/// by column: the order of clarabel's svec, of the moment operators' vech and of the LMI's
+/// symmetric unknowns.
+pub(crate) fn upper_index(i: usize, j: usize) -> usize {
+    j * (j + 1) / 2 + i
+}
+
+/// Number of entries of the upper triangle of an n × n matrix.
+pub(crate) fn triangle_len(n: usize) -> usize {
+    n * (n + 1) / 2
+}
+
 /// The 1-norm (maximum absolute column sum).
 pub fn norm1(a: &DMatrix<f64>) -> f64 {
     a.column_iter()

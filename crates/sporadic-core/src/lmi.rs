@@ -5,33 +5,23 @@ use nalgebra::DMatrix;
 use serde::{Deserialize, Serialize};
 
 use crate::error::{CoreError, Result};
-use crate::linalg::symmetric_eigenvalues;
+use crate::linalg::{symmetric_eigenvalues, triangle_len, upper_index};
+use crate::rates::{DecayRate, SamplingRate};
 use crate::sdp::{AffineSymMap, SdpProblem, SolverReport};
 
-/// Number of free entries of a symmetric n × n matrix.
-pub fn sym_len(n: usize) -> usize {
-    n * (n + 1) / 2
-}
-
 /// The symmetric matrix whose upper triangle (column by column) is `x[offset..]`.
-pub fn sym_from_vars(x: &[f64], offset: usize, n: usize) -> DMatrix<f64> {
-    let mut m = DMatrix::zeros(n, n);
-    let mut k = offset;
-    for j in 0..n {
-        for i in 0..=j {
-            m[(i, j)] = x[k];
-            m[(j, i)] = x[k];
-            k += 1;
-        }
-    }
-    m
+fn sym_from_vars(x: &[f64], offset: usize, n: usize) -> DMatrix<f64> {
+    DMatrix::from_fn(n, n, |i, j| {
+        let (a, b) = if i <= j { (i, j) } else { (j, i) };
+        x[offset + upper_index(a, b)]
+    })
 }
 
 /// Linear functional on the variables giving trace of the symmetric block at `offset`.
 fn trace_objective(n_vars: usize, offset: usize, n: usize) -> Vec<f64> {
     let mut c = vec![0.0; n_vars];
     for j in 0..n {
-        c[offset + sym_len(j + 1) - 1] = 1.0;
+        c[offset + upper_index(j, j)] = 1.0;
     }
     c
 }
@@ -74,7 +64,7 @@ pub fn lyapunov_decay_certificate(
             message: "must be finite (margin ≥ 0)".into(),
         });
     }
-    let n_vars = sym_len(n);
+    let n_vars = triangle_len(n);
     let lyap = |x: &[f64]| {
         let p = sym_from_vars(x, 0, n);
         a.transpose() * &p + &p * a + &p * (2.0 * decay)
@@ -104,14 +94,15 @@ pub fn lyapunov_decay_certificate(
         });
     }
     let p = sym_from_vars(&solution.x, 0, n);
-    let lmi_max = symmetric_eigenvalues(&lyap(&solution.x))?
-        .last()
-        .copied()
-        .unwrap_or(0.0);
-    let p_min = symmetric_eigenvalues(&p)?.first().copied().unwrap_or(0.0);
+    let (Some(&lmi_max), Some(&p_min)) = (
+        symmetric_eigenvalues(&lyap(&solution.x))?.last(),
+        symmetric_eigenvalues(&p)?.first(),
+    ) else {
+        return Err(CoreError::numerical("Lyapunov certificate: no eigenvalues"));
+    };
     Ok(LyapunovCertificate {
-        certified: lmi_max < 0.0 && lmi_max <= -0.5 * margin && p_min >= P_MIN_ACCEPTED,
-        p: Some(p.row_iter().map(|r| r.iter().copied().collect()).collect()),
+        certified: certifies(lmi_max, p_min, margin),
+        p: Some(crate::scenario::rows_of(&p)),
         lmi_max_eigenvalue: Some(lmi_max),
         p_min_eigenvalue: Some(p_min),
         margin,
@@ -133,10 +124,10 @@ struct Layout {
 
 impl Layout {
     fn p2(&self) -> usize {
-        sym_len(self.n)
+        triangle_len(self.n)
     }
     fn q_bar(&self) -> usize {
-        self.p2() + sym_len(self.p)
+        self.p2() + triangle_len(self.p)
     }
     fn r_bar(&self) -> usize {
         self.q_bar() + self.n * self.p
@@ -178,28 +169,40 @@ impl LmiUnknowns {
     }
 }
 
-/// The block matrix of LMI (23) at (γ, λ):
+/// The block matrix of LMI (23) [eq:23] at (λ, γ):
 ///
 /// ```text
 /// [[ He(P1 𝔄 − Q̄ H2) + γ P1 ,  −𝔄ᵀ H2ᵀ P2 + H2ᵀ R̄ᵀ − Q̄ ],
 ///  [          •              ,   He(R̄) + (γ − λ) P2     ]]
 /// ```
 ///
-/// which equals He(P M) + γ P + λ (Nᵀ P N − P) for P = diag(P1, P2) (a test checks it).
+/// which equals He(P M) + γ P + λ (Nᵀ P N − P) for P = diag(P1, P2) (docs/math.md §6; a
+/// test rebuilds it that way).
 pub fn observer_lmi_matrix(
     extended: &DMatrix<f64>,
     h2: &DMatrix<f64>,
     u: &LmiUnknowns,
-    decay_rate: f64,
-    sampling_rate: f64,
+    rate: SamplingRate,
+    decay: DecayRate,
+) -> DMatrix<f64> {
+    lmi_block(extended, h2, u, decay.get(), rate.get())
+}
+
+/// [`observer_lmi_matrix`] with bare coefficients: the assembly evaluates it at γ = λ = 0.
+fn lmi_block(
+    extended: &DMatrix<f64>,
+    h2: &DMatrix<f64>,
+    u: &LmiUnknowns,
+    gamma: f64,
+    lambda: f64,
 ) -> DMatrix<f64> {
     let (n, p) = (extended.nrows(), h2.nrows());
     let a11 = &u.p1 * extended - &u.q_bar * h2;
-    let b11 = &a11 + a11.transpose() + &u.p1 * decay_rate;
+    let b11 = &a11 + a11.transpose() + &u.p1 * gamma;
     let b12 = -(extended.transpose() * h2.transpose() * &u.p2)
         + h2.transpose() * u.r_bar.transpose()
         - &u.q_bar;
-    let b22 = &u.r_bar + u.r_bar.transpose() + &u.p2 * (decay_rate - sampling_rate);
+    let b22 = &u.r_bar + u.r_bar.transpose() + &u.p2 * (gamma - lambda);
     let mut out = DMatrix::zeros(n + p, n + p);
     out.view_mut((0, 0), (n, n)).copy_from(&b11);
     out.view_mut((0, n), (n, p)).copy_from(&b12);
@@ -219,6 +222,22 @@ pub struct Certificate {
     pub p_max_eigenvalue: f64,
     /// cond(P) = λ_max(P)/λ_min(P): the constant of E‖χ̃(t)‖² ≤ cond(P) e^{−γt} ‖χ̃(0)‖² [eq:27a].
     pub condition_number: f64,
+}
+
+impl Certificate {
+    /// The one certification predicate: the LMI holds with half its margin at the point and
+    /// P is safely positive definite.
+    pub fn certifies(&self, margin: f64) -> bool {
+        certifies(self.lmi_max_eigenvalue, self.p_min_eigenvalue, margin)
+    }
+}
+
+/// The one certification predicate of every LMI here: the largest eigenvalue of the LMI at
+/// the point is negative with at least half the margin asked of the SDP, and P ≻ 0 safely.
+fn certifies(lmi_max_eigenvalue: f64, p_min_eigenvalue: f64, margin: f64) -> bool {
+    lmi_max_eigenvalue < 0.0
+        && lmi_max_eigenvalue <= -0.5 * margin
+        && p_min_eigenvalue >= P_MIN_ACCEPTED
 }
 
 /// One SDP solve of LMI (23) and the check of its point.
@@ -255,22 +274,8 @@ pub struct ObserverLmi {
     lambda_part: AffineSymMap,
     p1_minus_identity: AffineSymMap,
     p2_minus_identity: AffineSymMap,
-    trace: Vec<f64>,
-    objective: LmiObjective,
-    options: crate::sdp::SolverOptions,
     /// max Re eig 𝔄.
     pub extended_abscissa: f64,
-}
-
-/// What the feasibility SDP minimizes besides satisfying the constraints.
-#[derive(Clone, Copy, Debug, PartialEq, Eq)]
-pub enum LmiObjective {
-    /// Nothing: the interior-point method stops at a well-centred interior point, which
-    /// certifies right up to the edge of feasibility (the default).
-    Feasibility,
-    /// trace P1 + trace P2: smaller P, but the point sits on the margin's boundary and near
-    /// the edge of feasibility fails to certify more often (kept for comparison).
-    MinTrace,
 }
 
 impl ObserverLmi {
@@ -285,11 +290,9 @@ impl ObserverLmi {
         let extended = design.extended.clone();
         let h2 = design.h2.clone();
         let zero = DMatrix::zeros(d, d);
-        let at = |gamma: f64, lambda: f64| {
-            let (e, h) = (&extended, &h2);
-            move |x: &[f64]| observer_lmi_matrix(e, h, &layout.unpack(x), gamma, lambda)
-        };
-        let base = AffineSymMap::from_linear(d, nv, &zero, at(0.0, 0.0));
+        let base = AffineSymMap::from_linear(d, nv, &zero, |x| {
+            lmi_block(&extended, &h2, &layout.unpack(x), 0.0, 0.0)
+        });
         let gamma_part = AffineSymMap::from_linear(d, nv, &zero, |x| {
             let u = layout.unpack(x);
             crate::linalg::block_diag(&[&u.p1, &u.p2])
@@ -303,10 +306,6 @@ impl ObserverLmi {
         let p2_minus_identity = AffineSymMap::from_linear(p, nv, &-DMatrix::identity(p, p), |x| {
             sym_from_vars(x, layout.p2(), p)
         });
-        let mut trace = trace_objective(nv, 0, n);
-        for (t, v) in trace.iter_mut().zip(trace_objective(nv, layout.p2(), p)) {
-            *t += v;
-        }
         Self {
             layout,
             extended,
@@ -316,121 +315,89 @@ impl ObserverLmi {
             lambda_part,
             p1_minus_identity,
             p2_minus_identity,
-            trace,
-            objective: LmiObjective::Feasibility,
-            options: crate::sdp::SolverOptions::default(),
             extended_abscissa: design.extended_abscissa,
         }
     }
 
-    /// The same LMI solved with other solver options.
-    pub fn with_options(mut self, options: crate::sdp::SolverOptions) -> Self {
-        self.options = options;
-        self
+    /// The bound every (Q, W) obeys: λ ≥ γ + 2 max Re eig 𝔄 (docs/math.md §7), clamped at 0.
+    pub fn necessary_sampling_rate(&self, decay: DecayRate) -> f64 {
+        (decay.get() + 2.0 * self.extended_abscissa).max(0.0)
     }
 
-    /// The same LMI with another objective.
-    pub fn with_objective(mut self, objective: LmiObjective) -> Self {
-        self.objective = objective;
-        self
-    }
-
-    /// The bound every (Q, W) obeys: λ ≥ γ + 2 max Re eig 𝔄 (MATH.md §7), clamped at 0.
-    pub fn necessary_sampling_rate(&self, decay_rate: f64) -> f64 {
-        (decay_rate + 2.0 * self.extended_abscissa).max(0.0)
-    }
-
-    /// Feasibility SDP at (γ, λ) with margin ε, and the eigenvalue check of its point.
-    pub fn solve(&self, sampling_rate: f64, decay_rate: f64, margin: f64) -> Result<LmiAttempt> {
-        self.solve_with_options(sampling_rate, decay_rate, margin, &self.options)
-    }
-
-    /// [`Self::solve`] with explicit solver options.
-    pub fn solve_with_options(
-        &self,
-        sampling_rate: f64,
-        decay_rate: f64,
-        margin: f64,
-        options: &crate::sdp::SolverOptions,
-    ) -> Result<LmiAttempt> {
+    /// Feasibility SDP at (λ, γ) with margin ε, and the eigenvalue check of its point.
+    pub fn solve(&self, rate: SamplingRate, decay: DecayRate, margin: f64) -> Result<LmiAttempt> {
         let d = self.layout.n + self.layout.p;
         let mut problem = SdpProblem::new(self.layout.len());
-        if self.objective == LmiObjective::MinTrace {
-            problem.set_objective(self.trace.clone());
-        }
         // −LMI(γ, λ) − ε I ⪰ 0
         let neg_lmi = AffineSymMap::combination(&[
             (-1.0, &self.base),
-            (-decay_rate, &self.gamma_part),
-            (-sampling_rate, &self.lambda_part),
+            (-decay.get(), &self.gamma_part),
+            (-rate.get(), &self.lambda_part),
         ])
         .with_constant(&(-DMatrix::identity(d, d) * margin));
         problem.add_psd(neg_lmi);
         problem.add_psd(self.p1_minus_identity.clone());
         problem.add_psd(self.p2_minus_identity.clone());
-        let solution = problem.solve_with(options)?;
-        Ok(self.check_point(
-            &solution.x,
-            solution.report,
-            sampling_rate,
-            decay_rate,
-            margin,
-        ))
+        let solution = problem.solve()?;
+        self.check_point(&solution.x, solution.report, rate, decay, margin)
     }
 
+    /// The eigenvalue check of a returned point. A point whose eigenvalues cannot be computed
+    /// is an error, never a pass.
     fn check_point(
         &self,
         x: &[f64],
         solver: SolverReport,
-        rate: f64,
-        decay: f64,
+        rate: SamplingRate,
+        decay: DecayRate,
         margin: f64,
-    ) -> LmiAttempt {
+    ) -> Result<LmiAttempt> {
         if !solver.claims_solution() || x.iter().any(|v| !v.is_finite()) {
-            return LmiAttempt {
+            return Ok(LmiAttempt {
                 certified: false,
                 unknowns: None,
                 observer: None,
                 certificate: None,
                 solver,
-            };
+            });
         }
         let unknowns = self.layout.unpack(x);
-        let lmi = observer_lmi_matrix(&self.extended, &self.h2, &unknowns, decay, rate);
-        let lmi_max = symmetric_eigenvalues(&lmi)
-            .ok()
-            .and_then(|v| v.last().copied());
-        let mut p_eigs = symmetric_eigenvalues(&unknowns.p1).unwrap_or_default();
-        p_eigs.extend(symmetric_eigenvalues(&unknowns.p2).unwrap_or_default());
-        let p_min = p_eigs.iter().copied().fold(f64::INFINITY, f64::min);
-        let p_max = p_eigs.iter().copied().fold(f64::NEG_INFINITY, f64::max);
-        let observer = unknowns.observer(&self.h2);
-        let certificate = lmi_max.map(|lmi_max| Certificate {
+        let lmi = observer_lmi_matrix(&self.extended, &self.h2, &unknowns, rate, decay);
+        let lmi_eigs = symmetric_eigenvalues(&lmi)?;
+        let mut p_eigs = symmetric_eigenvalues(&unknowns.p1)?;
+        p_eigs.extend(symmetric_eigenvalues(&unknowns.p2)?);
+        let (Some(&lmi_max), Some(p_min), Some(p_max)) = (
+            lmi_eigs.last(),
+            p_eigs.iter().copied().reduce(f64::min),
+            p_eigs.iter().copied().reduce(f64::max),
+        ) else {
+            return Err(CoreError::numerical(
+                "LMI (23) certificate: the point has no eigenvalues",
+            ));
+        };
+        let certificate = Certificate {
             lmi_max_eigenvalue: lmi_max,
             p_min_eigenvalue: p_min,
             p_max_eigenvalue: p_max,
             condition_number: p_max / p_min,
-        });
-        let certified = certificate.as_ref().is_some_and(|c| {
-            c.lmi_max_eigenvalue < 0.0
-                && c.lmi_max_eigenvalue <= -0.5 * margin
-                && c.p_min_eigenvalue >= P_MIN_ACCEPTED
-        }) && observer.is_some();
-        LmiAttempt {
+        };
+        let observer = unknowns.observer(&self.h2);
+        let certified = certificate.certifies(margin) && observer.is_some();
+        Ok(LmiAttempt {
             certified,
             unknowns: Some(unknowns),
             observer,
-            certificate,
+            certificate: Some(certificate),
             solver,
-        }
+        })
     }
 
     /// For p = 1 only: min λ subject to LMI(γ, λ) ⪯ 0 with P2 = 1 (the LMI is homogeneous,
     /// so this fixes its scale) and P1 ⪰ 1e-9·I. λ then enters linearly: one SDP instead of a
-    /// bisection (MATH.md §7's hint). The margins are left out on purpose: at P2 = 1 an
+    /// bisection (docs/math.md §7's hint). The margins are left out on purpose: at P2 = 1 an
     /// absolute margin would not mean what it means under P ⪰ I (there P2 ≫ P1 is typical),
     /// and this value is only the starting point of a certified search.
-    pub fn min_rate_single_sdp(&self, decay_rate: f64) -> Result<(Option<f64>, SolverReport)> {
+    pub fn min_rate_single_sdp(&self, decay: DecayRate) -> Result<(Option<f64>, SolverReport)> {
         let (n, p) = (self.layout.n, self.layout.p);
         debug_assert_eq!(p, 1);
         let d = n + p;
@@ -447,15 +414,14 @@ impl ObserverLmi {
         let mut reset = DMatrix::zeros(d, d);
         reset[(n, n)] = 1.0;
         let neg_lmi = AffineSymMap::from_linear(d, nv, &DMatrix::zeros(d, d), |x| {
-            -(observer_lmi_matrix(e, h, &layout.unpack(x), decay_rate, 0.0)
-                - &reset * x[lambda_var])
+            -(lmi_block(e, h, &layout.unpack(x), decay.get(), 0.0) - &reset * x[lambda_var])
         });
         problem.add_psd(neg_lmi);
         let p1 = AffineSymMap::from_linear(n, nv, &(-DMatrix::identity(n, n) * 1e-9), |x| {
             sym_from_vars(x, 0, n)
         });
         problem.add_psd(p1);
-        let solution = problem.solve_with(&self.options)?;
+        let solution = problem.solve()?;
         let value = solution
             .x
             .get(lambda_var)

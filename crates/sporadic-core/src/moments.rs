@@ -1,4 +1,4 @@
-//! Exact mean and second moment of the sampled error system (MATH.md §5, §7), which the
+//! Exact mean and second moment of the sampled error system (docs/math.md §5, §7), which the
 //! paper does not have: flows are linear and jumps arrive at rate λ, so the moments solve
 //! linear ODEs exactly.
 //!
@@ -21,11 +21,13 @@
 use nalgebra::{DMatrix, DVector};
 use serde::{Deserialize, Serialize};
 
+use crate::closed_loop::ClosedLoop;
 use crate::design::Design;
 use crate::error::Result;
-use crate::linalg::{expm, spectral_abscissa};
+use crate::linalg::{expm, spectral_abscissa, triangle_len, upper_index};
+use crate::rates::SamplingRate;
 
-/// M, the flow of χ̃ between samples.
+/// M, the flow of χ̃ between samples [eq:17].
 pub fn error_flow(design: &Design, q: &DMatrix<f64>, w: &DMatrix<f64>) -> DMatrix<f64> {
     let a = &design.extended;
     let h2 = &design.h2;
@@ -44,23 +46,19 @@ pub fn innovation_flow(design: &Design, q: &DMatrix<f64>, w: &DMatrix<f64>) -> D
     w + &design.h2 * q
 }
 
-/// The diagonal of N = diag(I_n, 0_p).
-pub fn jump_reset_diagonal(n: usize, p: usize) -> Vec<f64> {
-    (0..n + p).map(|i| if i < n { 1.0 } else { 0.0 }).collect()
+/// N = diag(I_n, 0_p): the reset of χ̃ at a sample [eq:19a].
+pub fn jump_reset(n: usize, p: usize) -> DMatrix<f64> {
+    DMatrix::from_fn(n + p, n + p, |i, j| if i == j && i < n { 1.0 } else { 0.0 })
 }
 
-/// M̄ = M + λ (N − I): the generator of E[χ̃].
-pub fn mean_generator(m: &DMatrix<f64>, reset: &[f64], rate: f64) -> DMatrix<f64> {
-    let mut g = m.clone();
-    for (i, r) in reset.iter().enumerate() {
-        g[(i, i)] += rate * (r - 1.0);
-    }
-    g
-}
-
-/// Index of entry (i, j), i ≤ j, of the half-vectorization (upper triangle, column by column).
-fn vech_index(i: usize, j: usize) -> usize {
-    j * (j + 1) / 2 + i
+/// M̄ = M + λ (J − I): the generator of E[x] for a flow M with jumps x ↦ J x at rate λ.
+pub fn mean_generator(
+    flow: &DMatrix<f64>,
+    jump: &DMatrix<f64>,
+    rate: SamplingRate,
+) -> DMatrix<f64> {
+    let d = flow.nrows();
+    flow + (jump - DMatrix::<f64>::identity(d, d)) * rate.get()
 }
 
 /// 𝓛(X) = F X + X Fᵀ + λ (J X Jᵀ − X) on the half-vectorization of symmetric matrices.
@@ -69,10 +67,11 @@ fn vech_index(i: usize, j: usize) -> usize {
 pub fn second_moment_generator(
     flow: &DMatrix<f64>,
     jump: &DMatrix<f64>,
-    rate: f64,
+    rate: SamplingRate,
 ) -> DMatrix<f64> {
+    let rate = rate.get();
     let d = flow.nrows();
-    let dim = d * (d + 1) / 2;
+    let dim = triangle_len(d);
     let mut op = DMatrix::zeros(dim, dim);
     let mut fe = DMatrix::zeros(d, d);
     let mut je = DMatrix::zeros(d, d);
@@ -88,7 +87,7 @@ pub fn second_moment_generator(
                 fe.set_column(i, &flow.column(j));
                 je.set_column(i, &jump.column(j));
             }
-            let col = vech_index(i, j);
+            let col = upper_index(i, j);
             for l in 0..d {
                 for k in 0..=l {
                     // (J E Jᵀ)_{k,l} = Σ_c (J E)_{k,c} J_{l,c}; J E has two non-zero columns.
@@ -96,7 +95,7 @@ pub fn second_moment_generator(
                     if i != j {
                         jej += je[(k, i)] * jump[(l, i)];
                     }
-                    op[(vech_index(k, l), col)] = fe[(k, l)] + fe[(l, k)] + rate * jej;
+                    op[(upper_index(k, l), col)] = fe[(k, l)] + fe[(l, k)] + rate * jej;
                 }
             }
             op[(col, col)] -= rate;
@@ -105,13 +104,8 @@ pub fn second_moment_generator(
     op
 }
 
-/// N = diag(I_n, 0_p) as a matrix.
-pub fn jump_reset(n: usize, p: usize) -> DMatrix<f64> {
-    DMatrix::from_diagonal(&DVector::from_vec(jump_reset_diagonal(n, p)))
-}
-
-/// Exact rates of a design (MATH.md's conventions: mean-square rates on E‖·‖², mean rates
-/// on ‖E ·‖).
+/// Exact rates of a design (docs/math.md's conventions: mean-square rates on E‖·‖², mean
+/// rates on ‖E ·‖).
 #[derive(Clone, Copy, Debug, Serialize, Deserialize, PartialEq)]
 pub struct ExactRates {
     /// −α(𝓛): E‖χ̃(t)‖² ≤ c e^{−rt} exactly for every r below it.
@@ -131,16 +125,12 @@ pub fn exact_rates(
     design: &Design,
     q: &DMatrix<f64>,
     w: &DMatrix<f64>,
-    rate: f64,
+    rate: SamplingRate,
 ) -> Result<ExactRates> {
     let m = error_flow(design, q, w);
-    let reset = jump_reset_diagonal(design.n, design.dims.outputs);
+    let reset = jump_reset(design.n, design.dims.outputs);
     let mean_abscissa = spectral_abscissa(&mean_generator(&m, &reset, rate))?;
-    let ms_abscissa = spectral_abscissa(&second_moment_generator(
-        &m,
-        &jump_reset(design.n, design.dims.outputs),
-        rate,
-    ))?;
+    let ms_abscissa = spectral_abscissa(&second_moment_generator(&m, &reset, rate))?;
     let ac = -design.extended_closed_loop_decay;
     let full_ms = ms_abscissa.max(ac + mean_abscissa).max(2.0 * ac);
     let full_mean = mean_abscissa.max(ac);
@@ -153,26 +143,41 @@ pub fn exact_rates(
     })
 }
 
+/// The full error system (x̃_α, χ̃) of docs/math.md §5: flow [[𝔄_c, −𝔅_c H], [0, M]] with
+/// H = [H2, 0], jump diag(I_n, N).
+pub fn full_error_system(design: &Design, m: &DMatrix<f64>) -> (DMatrix<f64>, DMatrix<f64>) {
+    let (n, p) = (design.n, design.dims.outputs);
+    let mut h = DMatrix::zeros(p, n + p);
+    h.view_mut((0, 0), (p, n)).copy_from(&design.h2);
+    let coupling = -(&design.injection * h);
+    let flow = crate::linalg::block(&[
+        &[Some(&design.extended_closed_loop), Some(&coupling)],
+        &[None, Some(m)],
+    ]);
+    let jump = crate::linalg::block_diag(&[&DMatrix::identity(n, n), &jump_reset(n, p)]);
+    (flow, jump)
+}
+
 /// E‖x(t)‖² on the grid t_k = k h, k = 0..=steps, for x' = F x with jumps x ↦ J x at rate λ
-/// from a deterministic x(0) = `chi0`: X(t) = e^{𝓛t} x₀x₀ᵀ, E‖x‖² = tr X.
+/// from a deterministic x(0) = `x0`: X(t) = e^{𝓛t} x₀x₀ᵀ, E‖x‖² = tr X.
 pub fn second_moment_trajectory(
     flow: &DMatrix<f64>,
     jump: &DMatrix<f64>,
-    rate: f64,
-    chi0: &DVector<f64>,
+    rate: SamplingRate,
+    x0: &DVector<f64>,
     step: f64,
     steps: usize,
 ) -> Result<Vec<f64>> {
     let d = flow.nrows();
     let op = second_moment_generator(flow, jump, rate);
     let propagator = expm(&(op * step))?;
-    let mut x = DVector::zeros(d * (d + 1) / 2);
+    let mut x = DVector::zeros(triangle_len(d));
     for j in 0..d {
         for i in 0..=j {
-            x[vech_index(i, j)] = chi0[i] * chi0[j];
+            x[upper_index(i, j)] = x0[i] * x0[j];
         }
     }
-    let diag: Vec<usize> = (0..d).map(|i| vech_index(i, i)).collect();
+    let diag: Vec<usize> = (0..d).map(|i| upper_index(i, i)).collect();
     let mut out = Vec::with_capacity(steps + 1);
     for k in 0..=steps {
         if k > 0 {
@@ -188,14 +193,12 @@ pub fn second_moment_trajectory(
 pub fn mean_trajectory(
     flow: &DMatrix<f64>,
     jump: &DMatrix<f64>,
-    rate: f64,
+    rate: SamplingRate,
     s0: &DVector<f64>,
     step: f64,
     steps: usize,
 ) -> Result<Vec<DVector<f64>>> {
-    let n = flow.nrows();
-    let generator = flow + (jump - DMatrix::<f64>::identity(n, n)) * rate;
-    let propagator = expm(&(generator * step))?;
+    let propagator = expm(&(mean_generator(flow, jump, rate) * step))?;
     let mut out = Vec::with_capacity(steps + 1);
     let mut s = s0.clone();
     out.push(s.clone());
@@ -204,6 +207,64 @@ pub fn mean_trajectory(
         out.push(s.clone());
     }
     Ok(out)
+}
+
+/// Exact moment trajectories in time, what the Monte-Carlo is compared against.
+#[derive(Clone, Debug, Serialize, Deserialize, PartialEq)]
+pub struct MomentTrajectories {
+    /// E[e_p(t)], indexed [time][component]. Exact for any linear plant (also a "true" plant
+    /// that differs from the design model): the mean obeys a linear ODE under Poisson jumps.
+    pub mean_e_p: Vec<Vec<f64>>,
+    /// E‖χ̃(t)‖² (None when the simulated plant differs from the design model: χ̃ is then no
+    /// longer autonomous).
+    pub ms_chi_tilde: Option<Vec<f64>>,
+    /// E‖x̃(t)‖², x̃ = (x̃_α, χ̃), under the same condition.
+    pub ms_full_state: Option<Vec<f64>>,
+}
+
+/// E[e_p(t)] on t_k = k h, [time][component], for the closed loop `cl` (any plant) from its
+/// deterministic initial state s0, under Poisson sampling at rate λ.
+pub fn exact_mean_e_p(
+    cl: &ClosedLoop,
+    rate: SamplingRate,
+    s0: &DVector<f64>,
+    step: f64,
+    steps: usize,
+) -> Result<Vec<Vec<f64>>> {
+    let means = mean_trajectory(&cl.flow, &cl.jump, rate, s0, step, steps)?;
+    Ok(means
+        .iter()
+        .map(|s| (&cl.error_output * s).iter().copied().collect())
+        .collect())
+}
+
+/// (E‖χ̃‖², E‖x̃‖²) on t_k = k h from the deterministic initial state s0 of the closed loop
+/// `cl` built around the design model with observer (Q, W); None when the loop has no χ̃ or
+/// x̃_α read-out (Property 1 unavailable).
+#[allow(clippy::too_many_arguments)]
+pub fn exact_second_moments(
+    design: &Design,
+    q: &DMatrix<f64>,
+    w: &DMatrix<f64>,
+    rate: SamplingRate,
+    cl: &ClosedLoop,
+    s0: &DVector<f64>,
+    step: f64,
+    steps: usize,
+) -> Result<Option<(Vec<f64>, Vec<f64>)>> {
+    let (Some(tchi), Some(talpha)) = (&cl.chi_tilde, &cl.x_alpha_tilde) else {
+        return Ok(None);
+    };
+    let (n, p) = (design.n, design.dims.outputs);
+    let m = error_flow(design, q, w);
+    let chi0 = tchi * s0;
+    let ms_chi = second_moment_trajectory(&m, &jump_reset(n, p), rate, &chi0, step, steps)?;
+    let (flow, jump) = full_error_system(design, &m);
+    let mut x0 = DVector::zeros(2 * n + p);
+    x0.rows_mut(0, n).copy_from(&(talpha * s0));
+    x0.rows_mut(n, n + p).copy_from(&chi0);
+    let ms_full = second_moment_trajectory(&flow, &jump, rate, &x0, step, steps)?;
+    Ok(Some((ms_chi, ms_full)))
 }
 
 #[cfg(test)]
@@ -228,17 +289,17 @@ mod tests {
                 0.2 * ((i + 2 * j) % 3) as f64 - 0.2
             }
         });
-        let op = second_moment_generator(&m, &nmat, rate);
+        let op = second_moment_generator(&m, &nmat, SamplingRate(rate));
         let eye = DMatrix::<f64>::identity(d, d);
         let full = kron(&eye, &m)
             + kron(&m, &eye)
             + (kron(&nmat, &nmat) - DMatrix::identity(d * d, d * d)) * rate;
         // A symmetric test matrix, its vech, and both images.
         let x = DMatrix::from_fn(d, d, |i, j| 1.0 + (i + j) as f64 * 0.5 + (i * j) as f64);
-        let mut vech = DVector::zeros(d * (d + 1) / 2);
+        let mut vech = DVector::zeros(triangle_len(d));
         for j in 0..d {
             for i in 0..=j {
-                vech[vech_index(i, j)] = x[(i, j)];
+                vech[upper_index(i, j)] = x[(i, j)];
             }
         }
         let image_vech = &op * &vech;
@@ -247,74 +308,10 @@ mod tests {
             for i in 0..=j {
                 let want = image_full[j * d + i];
                 assert!(
-                    (image_vech[vech_index(i, j)] - want).abs() < 1e-12,
+                    (image_vech[upper_index(i, j)] - want).abs() < 1e-12,
                     "({i},{j})"
                 );
             }
         }
     }
-}
-
-/// Exact moment trajectories in time, what the Monte-Carlo is compared against.
-#[derive(Clone, Debug, Serialize, Deserialize, PartialEq)]
-pub struct MomentTrajectories {
-    /// E[e_p(t)], indexed [time][component]. Exact for any linear plant (also a "true" plant
-    /// that differs from the design model): the mean obeys a linear ODE under Poisson jumps.
-    pub mean_e_p: Vec<Vec<f64>>,
-    /// E‖χ̃(t)‖² (None when the simulated plant differs from the design model: χ̃ is then no
-    /// longer autonomous).
-    pub ms_chi_tilde: Option<Vec<f64>>,
-    /// E‖x̃(t)‖², x̃ = (x̃_α, χ̃), under the same condition.
-    pub ms_full_state: Option<Vec<f64>>,
-}
-
-/// E[e_p], E‖χ̃‖² and E‖x̃‖² on t_k = k h from the deterministic initial state s0 of the
-/// closed loop `cl` built for `design` with observer (Q, W).
-#[allow(clippy::too_many_arguments)]
-pub fn exact_trajectories(
-    design: &Design,
-    q: &DMatrix<f64>,
-    w: &DMatrix<f64>,
-    cl: &crate::closed_loop::ClosedLoop,
-    model_matches: bool,
-    s0: &DVector<f64>,
-    step: f64,
-    steps: usize,
-) -> Result<MomentTrajectories> {
-    let rate = design.sampling_rate;
-    let mean_s = mean_trajectory(&cl.flow, &cl.jump, rate, s0, step, steps)?;
-    let mean_e_p = mean_s
-        .iter()
-        .map(|s| (&cl.error_output * s).iter().copied().collect())
-        .collect();
-    let (mut ms_chi_tilde, mut ms_full_state) = (None, None);
-    if let (true, Some(tchi), Some(talpha)) = (model_matches, &cl.chi_tilde, &cl.x_alpha_tilde) {
-        let (n, p) = (design.n, design.dims.outputs);
-        let m = error_flow(design, q, w);
-        let reset = jump_reset(n, p);
-        let chi0 = tchi * s0;
-        ms_chi_tilde = Some(second_moment_trajectory(
-            &m, &reset, rate, &chi0, step, steps,
-        )?);
-        // (x̃_α, χ̃): flow [[𝔄_c, −𝔅_c H], [0, M]], jump diag(I_n, N), H = [H2, 0].
-        let mut h = DMatrix::zeros(p, n + p);
-        h.view_mut((0, 0), (p, n)).copy_from(&design.h2);
-        let coupling = -(&design.injection * h);
-        let flow = crate::linalg::block(&[
-            &[Some(&design.extended_closed_loop), Some(&coupling)],
-            &[None, Some(&m)],
-        ]);
-        let jump = crate::linalg::block_diag(&[&DMatrix::identity(n, n), &reset]);
-        let mut x0 = DVector::zeros(2 * n + p);
-        x0.rows_mut(0, n).copy_from(&(talpha * s0));
-        x0.rows_mut(n, n + p).copy_from(&chi0);
-        ms_full_state = Some(second_moment_trajectory(
-            &flow, &jump, rate, &x0, step, steps,
-        )?);
-    }
-    Ok(MomentTrajectories {
-        mean_e_p,
-        ms_chi_tilde,
-        ms_full_state,
-    })
 }

@@ -58,9 +58,10 @@ impl SamplingProcess {
                 let k = spec
                     .shape
                     .ok_or_else(|| invalid("erlang needs \"shape\": an integer k ≥ 1".into()))?;
-                if !(k.is_finite() && k >= 1.0 && k.fract() == 0.0 && k <= 1000.0) {
+                let max = crate::limits::MAX_ERLANG_SHAPE;
+                if !(k.is_finite() && k >= 1.0 && k.fract() == 0.0 && k <= f64::from(max)) {
                     return Err(invalid(format!(
-                        "erlang shape must be an integer in 1..=1000, got {k}"
+                        "erlang shape must be an integer in 1..={max}, got {k}"
                     )));
                 }
                 SamplingProcess::Erlang {
@@ -190,6 +191,28 @@ pub fn path_events(
         out.push(SampleEvent { time: t, noise });
     }
     out
+}
+
+/// Draws the events of every path (each from its own stream).
+pub fn draw_events(
+    process: &SamplingProcess,
+    horizon: f64,
+    noise: f64,
+    p: usize,
+    paths: usize,
+    seed: u64,
+) -> Vec<Vec<SampleEvent>> {
+    (0..paths)
+        .map(|k| {
+            path_events(
+                process,
+                horizon,
+                noise,
+                p,
+                &mut PathRng::new(seed, k as u64),
+            )
+        })
+        .collect()
 }
 
 #[cfg(test)]

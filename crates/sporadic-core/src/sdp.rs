@@ -13,12 +13,13 @@
 
 use clarabel::algebra::CscMatrix;
 use clarabel::solver::{
-    DefaultSettingsBuilder, DefaultSolver, IPSolver, SolverStatus, SupportedConeT,
+    DefaultSettingsBuilder, DefaultSolver, IPSolver, SolverStatus as ClarabelStatus, SupportedConeT,
 };
 use nalgebra::DMatrix;
 use serde::{Deserialize, Serialize};
 
 use crate::error::CoreError;
+use crate::linalg::{triangle_len, upper_index};
 
 /// Name and version of the solver, reported with every result that used it.
 pub const SOLVER_NAME: &str = "clarabel";
@@ -35,15 +36,10 @@ pub struct AffineSymMap {
     columns: Vec<Vec<(usize, f64)>>,
 }
 
-/// Index of entry (i, j), i ≤ j, in the svec of a symmetric matrix.
-fn svec_index(i: usize, j: usize) -> usize {
-    j * (j + 1) / 2 + i
-}
-
 /// svec of a symmetric matrix (reads the upper triangle).
 fn svec(m: &DMatrix<f64>) -> Vec<f64> {
     let d = m.nrows();
-    let mut out = vec![0.0; d * (d + 1) / 2];
+    let mut out = vec![0.0; triangle_len(d)];
     for j in 0..d {
         for i in 0..=j {
             let scale = if i == j {
@@ -51,7 +47,7 @@ fn svec(m: &DMatrix<f64>) -> Vec<f64> {
             } else {
                 std::f64::consts::SQRT_2
             };
-            out[svec_index(i, j)] = scale * m[(i, j)];
+            out[upper_index(i, j)] = scale * m[(i, j)];
         }
     }
     out
@@ -150,7 +146,7 @@ impl AffineSymMap {
             } else {
                 std::f64::consts::FRAC_1_SQRT_2
             };
-            scale * s[svec_index(a, b)]
+            scale * s[upper_index(a, b)]
         })
     }
 }
@@ -193,14 +189,70 @@ struct LinearRow {
     rhs: f64,
 }
 
-/// min cᵀx subject to equalities, inequalities `aᵀx ≤ r`, and PSD blocks `G(x) ⪰ 0`.
+/// min cᵀx subject to equalities `aᵀx = r` and PSD blocks `G(x) ⪰ 0`.
 #[derive(Clone, Debug, Default)]
 pub struct SdpProblem {
     n_vars: usize,
     objective: Vec<f64>,
     equalities: Vec<LinearRow>,
-    inequalities: Vec<LinearRow>,
     blocks: Vec<AffineSymMap>,
+}
+
+/// clarabel's termination status, one to one (serialized by name, e.g. `"Solved"`).
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
+pub enum SolverStatus {
+    Unsolved,
+    Solved,
+    PrimalInfeasible,
+    DualInfeasible,
+    AlmostSolved,
+    AlmostPrimalInfeasible,
+    AlmostDualInfeasible,
+    MaxIterations,
+    MaxTime,
+    NumericalError,
+    InsufficientProgress,
+    CallbackTerminated,
+}
+
+impl From<ClarabelStatus> for SolverStatus {
+    fn from(s: ClarabelStatus) -> Self {
+        match s {
+            ClarabelStatus::Unsolved => SolverStatus::Unsolved,
+            ClarabelStatus::Solved => SolverStatus::Solved,
+            ClarabelStatus::PrimalInfeasible => SolverStatus::PrimalInfeasible,
+            ClarabelStatus::DualInfeasible => SolverStatus::DualInfeasible,
+            ClarabelStatus::AlmostSolved => SolverStatus::AlmostSolved,
+            ClarabelStatus::AlmostPrimalInfeasible => SolverStatus::AlmostPrimalInfeasible,
+            ClarabelStatus::AlmostDualInfeasible => SolverStatus::AlmostDualInfeasible,
+            ClarabelStatus::MaxIterations => SolverStatus::MaxIterations,
+            ClarabelStatus::MaxTime => SolverStatus::MaxTime,
+            ClarabelStatus::NumericalError => SolverStatus::NumericalError,
+            ClarabelStatus::InsufficientProgress => SolverStatus::InsufficientProgress,
+            ClarabelStatus::CallbackTerminated => SolverStatus::CallbackTerminated,
+        }
+    }
+}
+
+impl SolverStatus {
+    /// The solver claims a solution (at full or reduced accuracy). Not a certificate.
+    pub fn claims_solution(self) -> bool {
+        matches!(self, SolverStatus::Solved | SolverStatus::AlmostSolved)
+    }
+
+    /// The solver claims a certificate of primal infeasibility.
+    pub fn claims_infeasible(self) -> bool {
+        matches!(
+            self,
+            SolverStatus::PrimalInfeasible | SolverStatus::AlmostPrimalInfeasible
+        )
+    }
+}
+
+impl std::fmt::Display for SolverStatus {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        std::fmt::Debug::fmt(self, f)
+    }
 }
 
 /// What clarabel returned, verbatim.
@@ -208,12 +260,16 @@ pub struct SdpProblem {
 pub struct SolverReport {
     pub solver: String,
     pub solver_version: String,
-    /// clarabel's `SolverStatus`, e.g. `Solved`, `AlmostSolved`, `PrimalInfeasible`.
-    pub status: String,
+    /// clarabel's termination status.
+    pub status: SolverStatus,
     pub iterations: u32,
     pub primal_residual: f64,
     pub dual_residual: f64,
     pub objective: f64,
+    /// The dual objective: a lower bound on a minimization's optimum when the dual is
+    /// (nearly) feasible. Not serialized: only the searches use it.
+    #[serde(skip)]
+    pub dual_objective: f64,
     /// clarabel's own timer (seconds).
     pub solve_time: f64,
 }
@@ -221,12 +277,12 @@ pub struct SolverReport {
 impl SolverReport {
     /// The solver claims a solution (at full or reduced accuracy). Not a certificate.
     pub fn claims_solution(&self) -> bool {
-        self.status == "Solved" || self.status == "AlmostSolved"
+        self.status.claims_solution()
     }
 
     /// The solver claims a certificate of primal infeasibility.
     pub fn claims_infeasible(&self) -> bool {
-        self.status == "PrimalInfeasible" || self.status == "AlmostPrimalInfeasible"
+        self.status.claims_infeasible()
     }
 }
 
@@ -260,11 +316,6 @@ impl SdpProblem {
         self.equalities.push(LinearRow { coeffs, rhs });
     }
 
-    /// aᵀx ≤ rhs.
-    pub fn add_inequality(&mut self, coeffs: Vec<(usize, f64)>, rhs: f64) {
-        self.inequalities.push(LinearRow { coeffs, rhs });
-    }
-
     /// G(x) ⪰ 0.
     pub fn add_psd(&mut self, block: AffineSymMap) {
         debug_assert_eq!(block.n_vars(), self.n_vars);
@@ -279,7 +330,7 @@ impl SdpProblem {
     /// Solves with the given solver options.
     pub fn solve_with(&self, options: &SolverOptions) -> Result<SdpSolution, CoreError> {
         let n = self.n_vars;
-        // Rows in cone order: zero cone, nonnegative cone, then one PSD triangle per block.
+        // Rows in cone order: zero cone, then one PSD triangle per block.
         let mut cols: Vec<Vec<(usize, f64)>> = vec![Vec::new(); n];
         let mut b = Vec::new();
         let mut cones = Vec::new();
@@ -296,10 +347,6 @@ impl SdpProblem {
         if !self.equalities.is_empty() {
             push_rows(&self.equalities, &mut b, &mut cols);
             cones.push(SupportedConeT::ZeroConeT(self.equalities.len()));
-        }
-        if !self.inequalities.is_empty() {
-            push_rows(&self.inequalities, &mut b, &mut cols);
-            cones.push(SupportedConeT::NonnegativeConeT(self.inequalities.len()));
         }
         for block in &self.blocks {
             let offset = b.len();
@@ -354,11 +401,12 @@ impl SdpProblem {
         let report = SolverReport {
             solver: SOLVER_NAME.to_string(),
             solver_version: SOLVER_VERSION.to_string(),
-            status: status_name(sol.status),
+            status: sol.status.into(),
             iterations: sol.iterations,
             primal_residual: sol.r_prim,
             dual_residual: sol.r_dual,
             objective: sol.obj_val,
+            dual_objective: sol.obj_val_dual,
             solve_time: sol.solve_time,
         };
         Ok(SdpSolution {
@@ -366,10 +414,6 @@ impl SdpProblem {
             report,
         })
     }
-}
-
-fn status_name(s: SolverStatus) -> String {
-    format!("{s:?}")
 }
 
 #[cfg(test)]
@@ -410,7 +454,7 @@ mod tests {
             |x| DMatrix::from_row_slice(2, 2, &[x[0], x[1], x[1], x[2]]),
         ));
         let sol = p.solve().expect("solver runs");
-        assert_eq!(sol.report.status, "Solved");
+        assert_eq!(sol.report.status, SolverStatus::Solved);
         assert!((sol.x[0] - 1.0).abs() < 1e-6 && (sol.x[2] - 1.0).abs() < 1e-6);
     }
 }

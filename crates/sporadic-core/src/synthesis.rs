@@ -1,7 +1,7 @@
-//! Synthesis of the hybrid observer (MATH.md §6) on top of LMI (23) in `lmi.rs`: one design
-//! at (λ, γ), the largest γ for a λ, the smallest λ for a γ, and the λ(γ) curve. Every design
-//! returned is checked twice: the LMI by eigenvalues of the returned point (a bisection step
-//! counts only when that check passes) and the design by its exact mean-square rate (§7).
+//! Synthesis of the hybrid observer (docs/math.md §6) on top of LMI (23) in `lmi.rs`: one
+//! design at (λ, γ), the largest γ for a λ, the smallest λ for a γ, and the λ(γ) curve. Every
+//! design returned is checked twice: the LMI by eigenvalues of the returned point (a bisection
+//! step counts only when that check passes) and the design by its exact mean-square rate (§7).
 
 use nalgebra::DMatrix;
 use serde::{Deserialize, Serialize};
@@ -11,18 +11,13 @@ use crate::design::Design;
 use crate::error::Result;
 use crate::lmi::{Certificate, LmiAttempt, NORMALIZATION, ObserverLmi};
 use crate::moments::{ExactRates, exact_rates};
+use crate::progress::Progress;
+use crate::rates::{DecayRate, SamplingRate};
 use crate::scenario::{Rows, rows_of};
-use crate::sdp::SolverReport;
+use crate::sdp::{SolverReport, SolverStatus};
 
 /// Relative tolerance of the bisections on γ and λ.
 pub const BISECTION_TOLERANCE: f64 = 1e-3;
-
-/// Progress of a long computation: a fraction in [0, 1] and what is being done.
-#[derive(Clone, Debug, Serialize, Deserialize, PartialEq)]
-pub struct Progress {
-    pub fraction: f64,
-    pub message: String,
-}
 
 /// A design at one (λ, γ): the CLI's `synth` answer.
 #[derive(Clone, Debug, Serialize, Deserialize, PartialEq)]
@@ -45,7 +40,7 @@ pub struct SynthesisReport {
     #[serde(rename = "P2")]
     pub p2: Option<Rows>,
     pub certificate: Option<Certificate>,
-    /// Exact mean-square rate of χ̃ for this (Q, W), MATH.md §7 (≥ γ when feasible).
+    /// Exact mean-square rate of χ̃ for this (Q, W), docs/math.md §7 (≥ γ when feasible).
     pub ms_decay_rate: Option<f64>,
     pub mean_decay_rate: Option<f64>,
     pub full_loop_ms_decay_rate: Option<f64>,
@@ -56,33 +51,28 @@ pub struct SynthesisReport {
     pub solver: SolverReport,
 }
 
-impl SynthesisReport {
-    /// (Q, W) as matrices when the design is feasible.
-    pub fn observer(&self) -> Option<(DMatrix<f64>, DMatrix<f64>)> {
-        let to =
-            |r: &Rows| DMatrix::from_fn(r.len(), r.first().map_or(0, Vec::len), |i, j| r[i][j]);
-        Some((to(self.q.as_ref()?), to(self.w.as_ref()?)))
-    }
-}
+/// (Q, W) as matrices.
+pub type Observer = (DMatrix<f64>, DMatrix<f64>);
 
+/// The report of an attempt, and its (Q, W) when it is certified.
 fn report(
     design: &Design,
     attempt: LmiAttempt,
-    rate: f64,
-    decay: f64,
+    rate: SamplingRate,
+    decay: DecayRate,
     margin: f64,
-) -> Result<SynthesisReport> {
+) -> Result<(SynthesisReport, Option<Observer>)> {
     let exact: Option<ExactRates> = match (&attempt.observer, attempt.certified) {
         (Some((q, w)), true) => Some(exact_rates(design, q, w, rate)?),
         _ => None,
     };
     let feasible = attempt.certified;
     let keep = |m: &DMatrix<f64>| feasible.then(|| rows_of(m));
-    let verified = exact.is_some_and(|e| e.ms_decay_rate >= decay * (1.0 - 1e-6) - 1e-9);
-    Ok(SynthesisReport {
+    let verified = exact.is_some_and(|e| e.ms_decay_rate >= decay.get() * (1.0 - 1e-6) - 1e-9);
+    let report = SynthesisReport {
         feasible,
-        sampling_rate: rate,
-        decay_rate: decay,
+        sampling_rate: rate.get(),
+        decay_rate: decay.get(),
         margin,
         normalization: NORMALIZATION.to_string(),
         q: attempt.observer.as_ref().and_then(|(q, _)| keep(q)),
@@ -97,11 +87,28 @@ fn report(
         mean_square_stable: exact.map(|e| e.mean_square_stable),
         verified,
         solver: attempt.solver,
-    })
+    };
+    let observer = if feasible { attempt.observer } else { None };
+    Ok((report, observer))
 }
 
 /// Q, W at (λ, γ) with margin ε.
-pub fn synthesize(design: &Design, rate: f64, decay: f64, margin: f64) -> Result<SynthesisReport> {
+pub fn synthesize(
+    design: &Design,
+    rate: SamplingRate,
+    decay: DecayRate,
+    margin: f64,
+) -> Result<SynthesisReport> {
+    Ok(synthesize_observer(design, rate, decay, margin)?.0)
+}
+
+/// [`synthesize`], with the certified (Q, W) as matrices for the caller to use.
+pub fn synthesize_observer(
+    design: &Design,
+    rate: SamplingRate,
+    decay: DecayRate,
+    margin: f64,
+) -> Result<(SynthesisReport, Option<Observer>)> {
     design.require_hurwitz()?;
     let lmi = ObserverLmi::new(design);
     let attempt = lmi.solve(rate, decay, margin)?;
@@ -114,15 +121,15 @@ pub struct BisectionStep {
     pub sampling_rate: f64,
     pub decay_rate: f64,
     pub certified: bool,
-    pub solver_status: String,
+    pub solver_status: SolverStatus,
 }
 
-fn step_of(rate: f64, decay: f64, a: &LmiAttempt) -> BisectionStep {
+fn step_of(rate: SamplingRate, decay: DecayRate, a: &LmiAttempt) -> BisectionStep {
     BisectionStep {
-        sampling_rate: rate,
-        decay_rate: decay,
+        sampling_rate: rate.get(),
+        decay_rate: decay.get(),
         certified: a.certified,
-        solver_status: a.solver.status.clone(),
+        solver_status: a.solver.status,
     }
 }
 
@@ -142,14 +149,14 @@ pub struct MaxDecayReport {
 /// step is accepted only when the returned point certifies the LMI.
 pub fn max_decay(
     design: &Design,
-    rate: f64,
+    rate: SamplingRate,
     margin: f64,
     cancel: &CancelToken,
     progress: &mut dyn FnMut(Progress),
 ) -> Result<MaxDecayReport> {
     design.require_hurwitz()?;
     let lmi = ObserverLmi::new(design);
-    let upper = rate - 2.0 * lmi.extended_abscissa;
+    let upper = design.best_possible_ms_decay_rate(rate);
     let mut steps = Vec::new();
     let tol = BISECTION_TOLERANCE;
     let mut best: Option<(f64, LmiAttempt)> = None;
@@ -162,12 +169,12 @@ pub fn max_decay(
         let mut gamma = floor;
         for k in 0..=60 {
             cancel.check()?;
-            progress(Progress {
-                fraction: (k as f64 / total as f64).min(0.99),
-                message: format!("γ = {gamma:.5}"),
-            });
-            let attempt = lmi.solve(rate, gamma, margin)?;
-            steps.push(step_of(rate, gamma, &attempt));
+            progress(Progress::new(
+                (k as f64 / total as f64).min(0.99),
+                format!("γ = {gamma:.5}"),
+            ));
+            let attempt = lmi.solve(rate, DecayRate(gamma), margin)?;
+            steps.push(step_of(rate, DecayRate(gamma), &attempt));
             if attempt.certified {
                 lo = gamma;
                 best = Some((gamma, attempt));
@@ -184,10 +191,7 @@ pub fn max_decay(
             gamma = 0.5 * (lo + hi);
         }
     }
-    progress(Progress {
-        fraction: 1.0,
-        message: "done".into(),
-    });
+    progress(Progress::new(1.0, "done"));
     let decay_rate_max = best.as_ref().map(|(g, _)| *g);
     let (gamma, attempt) = match (best, last) {
         (Some(b), _) => b,
@@ -195,11 +199,11 @@ pub fn max_decay(
         (None, None) => {
             // λ ≤ 2 max Re eig 𝔄: no γ > 0 is possible; solve once at a tiny γ for the record.
             let g = 1e-6;
-            (g, lmi.solve(rate, g, margin)?)
+            (g, lmi.solve(rate, DecayRate(g), margin)?)
         }
     };
     Ok(MaxDecayReport {
-        design: report(design, attempt, rate, gamma, margin)?,
+        design: report(design, attempt, rate, DecayRate(gamma), margin)?.0,
         decay_rate_max,
         necessary_decay_rate: upper,
         steps,
@@ -213,11 +217,30 @@ pub struct MinRateReport {
     pub design: SynthesisReport,
     /// Smallest certified λ (None when none up to the search cap certifies).
     pub sampling_rate_min: Option<f64>,
-    /// γ + 2 max Re eig 𝔄: no observer of this structure does with less (MATH.md §7).
+    /// γ + 2 max Re eig 𝔄: no observer of this structure does with less (docs/math.md §7).
     pub necessary_sampling_rate: f64,
-    /// "single SDP" (p = 1, MATH.md §7's hint, then certified) or "bisection".
-    pub method: String,
+    pub method: MinRateMethod,
     pub steps: Vec<BisectionStep>,
+}
+
+/// How λ_min was found.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
+pub enum MinRateMethod {
+    /// p = 1: the single SDP of docs/math.md §7's hint, then a certified search around it.
+    #[serde(rename = "single SDP (p = 1) with certified back-off")]
+    SingleSdp,
+    /// A bisection on λ with certified steps.
+    #[serde(rename = "bisection")]
+    Bisection,
+}
+
+impl std::fmt::Display for MinRateMethod {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.write_str(match self {
+            MinRateMethod::SingleSdp => "single SDP (p = 1) with certified back-off",
+            MinRateMethod::Bisection => "bisection",
+        })
+    }
 }
 
 /// Largest λ tried before declaring γ out of reach.
@@ -230,7 +253,7 @@ const MAX_SAMPLING_RATE: f64 = 1e6;
 pub fn min_rate_with(
     lmi: &ObserverLmi,
     design: &Design,
-    decay: f64,
+    decay: DecayRate,
     margin: f64,
     cancel: &CancelToken,
 ) -> Result<MinRateReport> {
@@ -239,14 +262,14 @@ pub fn min_rate_with(
     let mut steps = Vec::new();
     let attempt_at = |rate: f64, steps: &mut Vec<BisectionStep>| -> Result<LmiAttempt> {
         cancel.check()?;
-        let a = lmi.solve(rate, decay, margin)?;
-        steps.push(step_of(rate, decay, &a));
+        let a = lmi.solve(SamplingRate(rate), decay, margin)?;
+        steps.push(step_of(SamplingRate(rate), decay, &a));
         Ok(a)
     };
     // Bracket [lo, hi]: lo known (or assumed) not to certify, hi certified.
     let mut lo = necessary;
     let mut best: Option<(f64, LmiAttempt)> = None;
-    let mut method = "bisection".to_string();
+    let mut method = MinRateMethod::Bisection;
     let single = if design.dims.outputs == 1 {
         lmi.min_rate_single_sdp(decay)?.0
     } else {
@@ -272,7 +295,7 @@ pub fn min_rate_with(
         // certified λ_min is not below it: λ* brackets from below.
         if best.is_some() {
             lo = lo.max(star);
-            method = "single SDP (p = 1) with certified back-off".to_string();
+            method = MinRateMethod::SingleSdp;
         }
     }
     if best.is_none() {
@@ -291,7 +314,7 @@ pub fn min_rate_with(
     if let Some((mut hi, mut attempt_hi)) = best.take() {
         // Relative to hi, but not below tol·γ: with lo = 0 (a bound γ + 2 max Re eig 𝔄 ≤ 0)
         // a purely relative test would halve hi until it underflows.
-        while hi - lo > tol * hi.max(decay) {
+        while hi - lo > tol * hi.max(decay.get()) {
             let mid = 0.5 * (lo + hi);
             let attempt = attempt_at(mid, &mut steps)?;
             if attempt.certified {
@@ -308,11 +331,11 @@ pub fn min_rate_with(
         Some(b) => b,
         None => {
             let r = MAX_SAMPLING_RATE;
-            (r, lmi.solve(r, decay, margin)?)
+            (r, lmi.solve(SamplingRate(r), decay, margin)?)
         }
     };
     Ok(MinRateReport {
-        design: report(design, attempt, rate, decay, margin)?,
+        design: report(design, attempt, SamplingRate(rate), decay, margin)?.0,
         sampling_rate_min,
         necessary_sampling_rate: necessary,
         method,
@@ -323,7 +346,7 @@ pub fn min_rate_with(
 /// λ_min(γ) for a design.
 pub fn min_rate(
     design: &Design,
-    decay: f64,
+    decay: DecayRate,
     margin: f64,
     cancel: &CancelToken,
 ) -> Result<MinRateReport> {
@@ -340,7 +363,7 @@ pub struct CurvePoint {
     pub sampling_rate_min: Option<f64>,
     /// Exact mean-square rate of the design found at (λ_min, γ).
     pub ms_decay_rate: Option<f64>,
-    /// γ + 2 max Re eig 𝔄: holds for every design (MATH.md §7).
+    /// γ + 2 max Re eig 𝔄: holds for every design (docs/math.md §7).
     pub necessary_sampling_rate: f64,
     pub solves: usize,
 }
@@ -396,27 +419,27 @@ pub fn curve(
         threads,
         |k| {
             cancel.check()?;
-            let r = min_rate_with(&lmi, design, grid[k], margin, cancel)?;
+            let r = min_rate_with(&lmi, design, DecayRate(grid[k]), margin, cancel)?;
             Ok(CurvePoint {
                 decay_rate: grid[k],
                 sampling_rate_min: r.sampling_rate_min,
                 ms_decay_rate: r.design.ms_decay_rate,
                 necessary_sampling_rate: r.necessary_sampling_rate,
-                solves: r.steps.len() + usize::from(r.method.starts_with("single")),
+                solves: r.steps.len() + usize::from(r.method == MinRateMethod::SingleSdp),
             })
         },
         &mut |_, r: &Result<CurvePoint>| {
             done += 1;
             if let Ok(p) = r {
-                progress(Progress {
-                    fraction: done as f64 / points as f64,
-                    message: format!(
+                progress(Progress::new(
+                    done as f64 / points as f64,
+                    format!(
                         "γ = {:.4}: λ_min = {}",
                         p.decay_rate,
                         p.sampling_rate_min
                             .map_or("—".into(), |v| format!("{v:.4}"))
                     ),
-                });
+                ));
             }
         },
     );

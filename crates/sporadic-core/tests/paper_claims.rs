@@ -1,26 +1,22 @@
 //! The paper's claims (reference/paper-examples.json), checked on its two examples, and the
 //! core's own guarantees: every synthesized design verified by its exact rate.
 
+mod common;
+
+use common::{EXAMPLE1, EXAMPLE1_PUBLISHED, EXAMPLE2, EXAMPLE2_PUBLISHED, model, prepared};
 use nalgebra::DMatrix;
-use sporadic_core::CancelToken;
 use sporadic_core::design::{design, stabilizer_state_matrix};
-use sporadic_core::job::prepare;
-use sporadic_core::linalg::{block, block_diag, spectral_abscissa, symmetric_eigenvalues};
+use sporadic_core::linalg::{block_diag, spectral_abscissa, symmetric_eigenvalues};
 use sporadic_core::lmi::{ObserverLmi, observer_lmi_matrix};
 use sporadic_core::moments::{
-    error_flow, exact_rates, jump_reset, second_moment_generator, second_moment_trajectory,
+    error_flow, exact_rates, full_error_system, jump_reset, second_moment_generator,
+    second_moment_trajectory,
 };
-use sporadic_core::scenario::{Model, Scenario};
-use sporadic_core::synthesis::{max_decay, min_rate, synthesize};
+use sporadic_core::synthesis::{MinRateMethod, max_decay, min_rate, synthesize};
+use sporadic_core::{CancelToken, DecayRate, SamplingRate};
 
-const EXAMPLE1: &str = include_str!("../../../assets/presets/example1.json");
-const EXAMPLE1_PUBLISHED: &str = include_str!("../../../assets/presets/example1-published.json");
-const EXAMPLE2: &str = include_str!("../../../assets/presets/example2.json");
-const EXAMPLE2_PUBLISHED: &str = include_str!("../../../assets/presets/example2-published.json");
-
-fn model(text: &str) -> Model {
-    Scenario::from_json(text).expect("preset is valid").1
-}
+const LAMBDA_2: SamplingRate = SamplingRate(2.0);
+const GAMMA_0_1: DecayRate = DecayRate(0.1);
 
 fn rows(m: &DMatrix<f64>) -> String {
     format!("{m:.4}")
@@ -75,7 +71,7 @@ fn example1_extended_closed_loop_is_hurwitz_and_property1_holds() {
 fn example1_lmi_feasible_at_rate_2_gamma_0_1() {
     let m = model(EXAMPLE1);
     let d = design(&m).expect("design");
-    let r = synthesize(&d, 2.0, 0.1, m.margin).expect("runs");
+    let r = synthesize(&d, LAMBDA_2, GAMMA_0_1, m.margin).expect("runs");
     assert!(r.feasible, "{:?}", r.certificate);
     assert!(r.verified);
     let exact = r.ms_decay_rate.expect("exact rate of a feasible design");
@@ -87,7 +83,7 @@ fn example1_lmi_feasible_at_rate_2_gamma_0_1() {
 fn example2_lmi_feasible_at_rate_4_5_gamma_0_1() {
     let m = model(EXAMPLE2);
     let d = design(&m).expect("design");
-    let r = synthesize(&d, 4.5, 0.1, m.margin).expect("runs");
+    let r = synthesize(&d, SamplingRate(4.5), GAMMA_0_1, m.margin).expect("runs");
     assert!(r.feasible, "{:?}", r.certificate);
     assert!(r.ms_decay_rate.expect("exact") >= 0.1);
     assert!(r.verified);
@@ -100,7 +96,7 @@ fn example1_min_rate_increases_with_decay_rate_and_stays_above_the_bound() {
     let cancel = CancelToken::new();
     let mut last = 0.0;
     for gamma in [0.02, 0.06, 0.1, 0.14] {
-        let r = min_rate(&d, gamma, m.margin, &cancel).expect("runs");
+        let r = min_rate(&d, DecayRate(gamma), m.margin, &cancel).expect("runs");
         let lam = r.sampling_rate_min.expect("reachable");
         assert!(lam > last, "λ_min({gamma}) = {lam} not above {last}");
         assert!(
@@ -123,7 +119,7 @@ fn example1_min_rate_increases_with_decay_rate_and_stays_above_the_bound() {
 fn example1_max_decay_at_rate_2_reaches_0_1() {
     let m = model(EXAMPLE1);
     let d = design(&m).expect("design");
-    let r = max_decay(&d, 2.0, m.margin, &CancelToken::new(), &mut |_| {}).expect("runs");
+    let r = max_decay(&d, LAMBDA_2, m.margin, &CancelToken::new(), &mut |_| {}).expect("runs");
     let g = r.decay_rate_max.expect("feasible");
     assert!(g >= 0.1 && g < r.necessary_decay_rate, "γ_max = {g}");
     assert!(r.design.ms_decay_rate.expect("exact") >= g);
@@ -137,10 +133,9 @@ fn example1_max_decay_at_rate_2_reaches_0_1() {
 
 #[test]
 fn example1_published_design_is_mean_square_stable_at_rate_2() {
-    let (m, d) =
-        prepare(&Scenario::from_json(EXAMPLE1_PUBLISHED).expect("valid").0).expect("design");
+    let (m, d) = prepared(EXAMPLE1_PUBLISHED);
     let (q, w) = m.observer.clone().expect("published Q, W");
-    let r = exact_rates(&d, &q, &w, 2.0).expect("rates");
+    let r = exact_rates(&d, &q, &w, LAMBDA_2).expect("rates");
     assert!(r.mean_square_stable);
     // Measured: 0.1304 > γ = 0.1, as the paper claims.
     assert!(
@@ -155,10 +150,9 @@ fn example1_published_design_is_mean_square_stable_at_rate_2() {
 /// mean square at λ = 4.5 (and for every larger λ). Our synthesized design is fine.
 #[test]
 fn example2_published_design_is_not_mean_square_stable() {
-    let (m, d) =
-        prepare(&Scenario::from_json(EXAMPLE2_PUBLISHED).expect("valid").0).expect("design");
+    let (m, d) = prepared(EXAMPLE2_PUBLISHED);
     let (q, w) = m.observer.clone().expect("published Q, W");
-    let r = exact_rates(&d, &q, &w, 4.5).expect("rates");
+    let r = exact_rates(&d, &q, &w, SamplingRate(4.5)).expect("rates");
     assert!(!r.mean_square_stable);
     assert!(r.ms_decay_rate < -2.0 && r.mean_decay_rate < -1.0, "{r:?}");
     assert!(spectral_abscissa(&(&d.extended - &q * &d.h2)).expect("eig") > 30.0);
@@ -169,7 +163,7 @@ fn lmi_23_equals_the_generator_of_the_quadratic_lyapunov_function() {
     let m = model(EXAMPLE1);
     let d = design(&m).expect("design");
     let lmi = ObserverLmi::new(&d);
-    let attempt = lmi.solve(2.0, 0.1, m.margin).expect("runs");
+    let attempt = lmi.solve(LAMBDA_2, GAMMA_0_1, m.margin).expect("runs");
     let u = attempt.unknowns.expect("point");
     let (q, w) = attempt.observer.expect("observer");
     let mm = error_flow(&d, &q, &w);
@@ -177,7 +171,7 @@ fn lmi_23_equals_the_generator_of_the_quadratic_lyapunov_function() {
     let nn = jump_reset(d.n, 1);
     let generator =
         &p * &mm + mm.transpose() * &p + &p * 0.1 + (nn.transpose() * &p * &nn - &p) * 2.0;
-    let direct = observer_lmi_matrix(&d.extended, &d.h2, &u, 0.1, 2.0);
+    let direct = observer_lmi_matrix(&d.extended, &d.h2, &u, LAMBDA_2, GAMMA_0_1);
     let scale = direct.amax();
     assert!((generator - direct).amax() < 1e-9 * scale);
 }
@@ -187,16 +181,9 @@ fn full_loop_rate_formula_matches_the_brute_force_second_moment_operator() {
     let m = model(EXAMPLE1_PUBLISHED);
     let d = design(&m).expect("design");
     let (q, w) = m.observer.clone().expect("observer");
-    let (n, p) = (d.n, 1);
     let mm = error_flow(&d, &q, &w);
-    let mut h = DMatrix::zeros(p, n + p);
-    h.view_mut((0, 0), (p, n)).copy_from(&d.h2);
-    let flow = block(&[
-        &[Some(&d.extended_closed_loop), Some(&-(&d.injection * h))],
-        &[None, Some(&mm)],
-    ]);
-    let jump = block_diag(&[&DMatrix::identity(n, n), &jump_reset(n, p)]);
-    for rate in [2.0, 5.0] {
+    let (flow, jump) = full_error_system(&d, &mm);
+    for rate in [SamplingRate(2.0), SamplingRate(5.0)] {
         let brute = -spectral_abscissa(&second_moment_generator(&flow, &jump, rate)).expect("eig");
         let formula = exact_rates(&d, &q, &w, rate)
             .expect("rates")
@@ -214,9 +201,11 @@ fn exact_second_moment_decays_at_the_exact_rate() {
     let d = design(&m).expect("design");
     let (q, w) = m.observer.clone().expect("observer");
     let mm = error_flow(&d, &q, &w);
-    let rate = exact_rates(&d, &q, &w, 2.0).expect("rates").ms_decay_rate;
+    let rate = exact_rates(&d, &q, &w, LAMBDA_2)
+        .expect("rates")
+        .ms_decay_rate;
     let chi0 = nalgebra::DVector::from_fn(d.n + 1, |i, _| 1.0 / (1.0 + i as f64));
-    let traj = second_moment_trajectory(&mm, &jump_reset(d.n, 1), 2.0, &chi0, 0.5, 400)
+    let traj = second_moment_trajectory(&mm, &jump_reset(d.n, 1), LAMBDA_2, &chi0, 0.5, 400)
         .expect("trajectory");
     // Over [100, 200] s the dominant mode rules: the log-slope equals −rate.
     let slope = (traj[400] / traj[200]).ln() / 100.0;
@@ -246,7 +235,7 @@ fn automatic_design_of_example1_places_both_decays_and_synthesizes() {
         .min(d.stabilizer.estimation_decay);
     assert!((d.extended_closed_loop_decay - want).abs() < 1e-6);
     assert!(d.property1.as_ref().expect("Hurwitz").output_residual < 1e-9);
-    let r = synthesize(&d, 3.0, 0.1, m.margin).expect("runs");
+    let r = synthesize(&d, SamplingRate(3.0), GAMMA_0_1, m.margin).expect("runs");
     assert!(r.feasible && r.verified);
 }
 
@@ -272,8 +261,12 @@ fn automatic_design_works_for_two_inputs_and_two_outputs() {
     assert_eq!(d.internal_model_states(), 6);
     assert!(d.extended_closed_loop_decay > 0.3 - 1e-9);
     assert!(d.property1.as_ref().expect("Hurwitz").output_residual < 1e-8);
-    let r = min_rate(&d, 0.05, m.margin, &CancelToken::new()).expect("runs");
-    assert_eq!(r.method, "bisection", "p = 2 has no single-SDP shortcut");
+    let r = min_rate(&d, DecayRate(0.05), m.margin, &CancelToken::new()).expect("runs");
+    assert_eq!(
+        r.method,
+        MinRateMethod::Bisection,
+        "p = 2 has no single-SDP shortcut"
+    );
     let lam = r.sampling_rate_min.expect("reachable");
     assert!(lam >= r.necessary_sampling_rate);
     assert!(r.design.verified, "{:?}", r.design.ms_decay_rate);
@@ -283,7 +276,7 @@ fn automatic_design_works_for_two_inputs_and_two_outputs() {
 fn certificate_checks_the_returned_point_by_eigenvalues() {
     let m = model(EXAMPLE1);
     let d = design(&m).expect("design");
-    let r = synthesize(&d, 2.0, 0.1, m.margin).expect("runs");
+    let r = synthesize(&d, LAMBDA_2, GAMMA_0_1, m.margin).expect("runs");
     let c = r.certificate.expect("certificate");
     let p1 = DMatrix::from_fn(d.n, d.n, |i, j| r.p1.as_ref().expect("P1")[i][j]);
     assert!(c.lmi_max_eigenvalue <= -0.5 * m.margin);

@@ -32,7 +32,7 @@ fn edited(path: &[&str], value: serde_json::Value) -> String {
 fn error_of(text: &str) -> CoreError {
     match Scenario::from_json(text) {
         Err(e) => e,
-        Ok((s, _)) => prepare(&s).expect_err("expected an error"),
+        Ok((_, m)) => prepare(&m).expect_err("expected an error"),
     }
 }
 

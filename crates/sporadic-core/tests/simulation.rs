@@ -3,22 +3,15 @@
 
 #![allow(clippy::needless_range_loop)]
 
+mod common;
+
+use common::{EXAMPLE1, EXAMPLE1_PUBLISHED, EXAMPLE2, prepared, scenario, simulate};
 use nalgebra::{DMatrix, DVector};
-use sporadic_core::CancelToken;
-use sporadic_core::CoreError;
 use sporadic_core::closed_loop::{FrontEnd, closed_loop};
-use sporadic_core::job::prepare;
+use sporadic_core::engine::{EngineRequest, run_engine};
 use sporadic_core::sampling::SampleEvent;
 use sporadic_core::scenario::{Baseline, ProcessKind, Scenario};
-use sporadic_core::simulate::{EngineRequest, SimulationOverrides, run_engine, simulate};
-
-const EXAMPLE1_PUBLISHED: &str = include_str!("../../../assets/presets/example1-published.json");
-const EXAMPLE1: &str = include_str!("../../../assets/presets/example1.json");
-const EXAMPLE2: &str = include_str!("../../../assets/presets/example2.json");
-
-fn scenario(text: &str) -> Scenario {
-    Scenario::from_json(text).expect("preset").0
-}
+use sporadic_core::{CancelToken, CoreError, SimulationOverrides};
 
 /// Classic RK4 with a fixed small step, landing exactly on each requested time.
 fn rk4_to(f: &DMatrix<f64>, s: &mut DVector<f64>, from: f64, to: f64, dt: f64) {
@@ -36,7 +29,7 @@ fn rk4_to(f: &DMatrix<f64>, s: &mut DVector<f64>, from: f64, to: f64, dt: f64) {
 
 #[test]
 fn exact_simulation_matches_an_independent_rk4_integration_on_a_fixed_sampling_sequence() {
-    let (model, design) = prepare(&scenario(EXAMPLE1_PUBLISHED)).expect("design");
+    let (model, design) = prepared(EXAMPLE1_PUBLISHED);
     let (q, w) = model.observer.clone().expect("published observer");
     let cl = closed_loop(&design, Some((&q, &w)), &design.plant, FrontEnd::Observer).expect("loop");
     let x0 = DVector::from_vec(vec![0.3, -0.2]);
@@ -102,7 +95,7 @@ fn exact_simulation_matches_an_independent_rk4_integration_on_a_fixed_sampling_s
 
 #[test]
 fn the_jump_sets_chi2_to_the_sampled_error_minus_h2_chi1_and_nothing_else() {
-    let (model, design) = prepare(&scenario(EXAMPLE1_PUBLISHED)).expect("design");
+    let (model, design) = prepared(EXAMPLE1_PUBLISHED);
     let (q, w) = model.observer.clone().expect("observer");
     let cl = closed_loop(&design, Some((&q, &w)), &design.plant, FrontEnd::Observer).expect("loop");
     let s = scenario(EXAMPLE1_PUBLISHED);
@@ -114,8 +107,6 @@ fn the_jump_sets_chi2_to_the_sampled_error_minus_h2_chi1_and_nothing_else() {
             displayed_paths: Some(1),
             ..Default::default()
         },
-        &CancelToken::new(),
-        &mut |_| {},
     )
     .expect("runs");
     let shown = &r.observer.displayed[0];
@@ -147,8 +138,6 @@ fn assert_mean_within_4_standard_errors(text: &str, paths: usize) {
             paths: Some(paths),
             ..Default::default()
         },
-        &CancelToken::new(),
-        &mut |_| {},
     )
     .expect("runs");
     let exact = r
@@ -195,7 +184,7 @@ fn results_are_bit_identical_whatever_the_number_of_threads() {
             baseline: Some(Baseline::Zoh),
             ..Default::default()
         };
-        simulate(&s, &o, &CancelToken::new(), &mut |_| {}).expect("runs")
+        simulate(&s, &o).expect("runs")
     };
     let one = run(1);
     assert_eq!(one, run(2));
@@ -218,7 +207,7 @@ fn processes_outside_the_theory_have_no_exact_outputs_and_say_so() {
             shape,
             ..Default::default()
         };
-        let r = simulate(&s, &o, &CancelToken::new(), &mut |_| {}).expect("runs");
+        let r = simulate(&s, &o).expect("runs");
         assert!(r.outside_theory, "{kind:?}");
         assert!(r.observer.exact_mean_e_p.is_none() && r.ms_chi_tilde_exact.is_none());
         assert!(r.notes.iter().any(|n| n.contains("outside the theory")));
@@ -229,7 +218,7 @@ fn processes_outside_the_theory_have_no_exact_outputs_and_say_so() {
         process: Some(ProcessKind::Periodic),
         ..Default::default()
     };
-    let r = simulate(&s, &periodic, &CancelToken::new(), &mut |_| {}).expect("runs");
+    let r = simulate(&s, &periodic).expect("runs");
     assert_eq!(r.sample_times, vec![0.5, 1.0, 1.5, 2.0]);
 }
 
@@ -243,7 +232,7 @@ fn the_baseline_runs_on_the_very_same_sampling_sequences() {
         displayed_paths: Some(3),
         ..Default::default()
     };
-    let r = simulate(&s, &o, &CancelToken::new(), &mut |_| {}).expect("runs");
+    let r = simulate(&s, &o).expect("runs");
     let b = r.baseline.as_ref().expect("baseline");
     assert_eq!(b.front_end, "zero-order hold");
     for (x, y) in r.observer.displayed.iter().zip(&b.displayed) {
@@ -271,8 +260,6 @@ fn measurement_noise_and_a_true_plant_are_accepted_and_reported() {
             horizon: Some(4.0),
             ..Default::default()
         },
-        &CancelToken::new(),
-        &mut |_| {},
     )
     .expect("runs");
     assert!(r.model_mismatch && r.measurement_noise == 0.01);
@@ -284,7 +271,7 @@ fn measurement_noise_and_a_true_plant_are_accepted_and_reported() {
 }
 
 fn sim_error(s: &Scenario, o: SimulationOverrides) -> CoreError {
-    simulate(s, &o, &CancelToken::new(), &mut |_| {}).expect_err("must be refused")
+    simulate(s, &o).expect_err("must be refused")
 }
 
 #[test]
@@ -301,7 +288,7 @@ fn bad_simulation_options_get_named_errors() {
             ..Default::default()
         },
     );
-    assert_eq!(field(&e), "simulation.paths (--paths)");
+    assert_eq!(field(&e), "simulation.paths");
     let e = sim_error(
         &s,
         SimulationOverrides {
@@ -309,7 +296,7 @@ fn bad_simulation_options_get_named_errors() {
             ..Default::default()
         },
     );
-    assert_eq!(field(&e), "simulation.horizon (--horizon)");
+    assert_eq!(field(&e), "simulation.horizon");
     let e = sim_error(
         &s,
         SimulationOverrides {
@@ -317,7 +304,7 @@ fn bad_simulation_options_get_named_errors() {
             ..Default::default()
         },
     );
-    assert_eq!(field(&e), "simulation.horizon (--horizon)");
+    assert_eq!(field(&e), "simulation.horizon");
     let e = sim_error(
         &s,
         SimulationOverrides {
@@ -325,7 +312,7 @@ fn bad_simulation_options_get_named_errors() {
             ..Default::default()
         },
     );
-    assert_eq!(field(&e), "simulation.step (--step)");
+    assert_eq!(field(&e), "simulation.step");
     let e = sim_error(
         &s,
         SimulationOverrides {
@@ -392,7 +379,7 @@ fn bad_simulation_options_get_named_errors() {
             ..Default::default()
         },
     );
-    assert_eq!(field(&e), "--threads");
+    assert_eq!(field(&e), "threads");
 
     let mut bad = s.clone();
     bad.simulation
@@ -433,7 +420,7 @@ fn a_cancelled_simulation_stops_with_cancelled() {
     let s = scenario(EXAMPLE1_PUBLISHED);
     let cancel = CancelToken::new();
     cancel.cancel();
-    let e =
-        simulate(&s, &SimulationOverrides::default(), &cancel, &mut |_| {}).expect_err("cancelled");
+    let e = common::simulate_cancellable(&s, &SimulationOverrides::default(), &cancel)
+        .expect_err("cancelled");
     assert_eq!(e, CoreError::Cancelled);
 }

@@ -2,6 +2,8 @@
 //! natively and in wasm32: this file runs as a normal test and, under
 //! `wasm-bindgen-test-runner` (node), as a wasm test.
 
+mod common;
+
 use nalgebra::DMatrix;
 use sporadic_core::linalg::{spectral_abscissa, symmetric_eigenvalues};
 use sporadic_core::lmi::lyapunov_decay_certificate;
@@ -70,7 +72,7 @@ fn lyapunov_lmi_feasible_below_decay_rate_and_infeasible_above_it() {
     );
 }
 
-const EXAMPLE1: &str = include_str!("../../../assets/presets/example1.json");
+use common::EXAMPLE1;
 /// Q, W of Example 1 at (λ, γ) = (2, 0.1) as computed natively; regenerate with
 /// `SPORADIC_UPDATE_GOLDEN=1 cargo test -p sporadic-core --test solver_on_every_target`.
 const GOLDEN: &str = include_str!("fixtures/example1_synthesis.json");
@@ -110,7 +112,13 @@ fn example1_synthesis_gives_the_same_q_w_on_every_target() {
     use sporadic_core::scenario::Scenario;
     let (_, model) = Scenario::from_json(EXAMPLE1).expect("preset");
     let design = sporadic_core::design::design(&model).expect("design");
-    let r = sporadic_core::synthesis::synthesize(&design, 2.0, 0.1, model.margin).expect("runs");
+    let r = sporadic_core::synthesis::synthesize(
+        &design,
+        sporadic_core::SamplingRate(2.0),
+        sporadic_core::DecayRate(0.1),
+        model.margin,
+    )
+    .expect("runs");
     assert!(r.feasible && r.verified);
     let flat = |rows: &Option<Vec<Vec<f64>>>| -> Vec<f64> {
         rows.as_ref()
@@ -145,16 +153,15 @@ fn example1_synthesis_gives_the_same_q_w_on_every_target() {
     assert!(dq <= 1e-8 && dw <= 1e-8, "Q differs by {dq:e}, W by {dw:e}");
 }
 
-const EXAMPLE1_PUBLISHED: &str = include_str!("../../../assets/presets/example1-published.json");
+use common::EXAMPLE1_PUBLISHED;
 /// Sample times and states of a short Monte-Carlo of Example 1, computed natively;
 /// regenerate with SPORADIC_UPDATE_GOLDEN=1 as above.
 const GOLDEN_SIM: &str = include_str!("fixtures/example1_simulation.json");
 
 #[test]
 fn example1_simulation_agrees_on_every_target() {
-    use sporadic_core::scenario::Scenario;
-    use sporadic_core::simulate::{SimulationOverrides, simulate};
-    let (scenario, _) = Scenario::from_json(EXAMPLE1_PUBLISHED).expect("preset");
+    use sporadic_core::SimulationOverrides;
+    let scenario = common::scenario(EXAMPLE1_PUBLISHED);
     let o = SimulationOverrides {
         paths: Some(40),
         horizon: Some(4.0),
@@ -162,13 +169,7 @@ fn example1_simulation_agrees_on_every_target() {
         threads: Some(1),
         ..Default::default()
     };
-    let r = simulate(
-        &scenario,
-        &o,
-        &sporadic_core::CancelToken::new(),
-        &mut |_| {},
-    )
-    .expect("runs");
+    let r = common::simulate(&scenario, &o).expect("runs");
     let shown = &r.observer.displayed[1];
     let e_p: Vec<f64> = shown.e_p.iter().map(|e| e[0]).collect();
     let mean: Vec<f64> = r

@@ -5,12 +5,13 @@
 //!     cargo test --release -p sporadic-core --test throughput -- --ignored --nocapture
 //!     cargo test --release -p sporadic-core --target wasm32-unknown-unknown --test throughput -- --ignored --nocapture
 
-use sporadic_core::CancelToken;
 use sporadic_core::closed_loop::{FrontEnd, closed_loop};
+use sporadic_core::engine::{EngineRequest, run_engine};
 use sporadic_core::job::prepare;
 use sporadic_core::sampling::SamplingProcess;
+use sporadic_core::sampling::draw_events;
 use sporadic_core::scenario::Scenario;
-use sporadic_core::simulate::{EngineRequest, draw_events, run_engine};
+use sporadic_core::{CancelToken, DecayRate, SamplingRate};
 
 #[cfg(not(target_arch = "wasm32"))]
 use std::time::Instant;
@@ -24,8 +25,8 @@ const EXAMPLE1: &str = include_str!("../../../assets/presets/example1-published.
 #[test]
 #[ignore = "a throughput report, run on demand in release"]
 fn monte_carlo_throughput_report() {
-    let (scenario, _) = Scenario::from_json(EXAMPLE1).expect("preset");
-    let (model, design) = prepare(&scenario).expect("design");
+    let (_, model) = Scenario::from_json(EXAMPLE1).expect("preset");
+    let design = prepare(&model).expect("design");
     let (q, w) = model.observer.clone().expect("observer");
     let cl = closed_loop(&design, Some((&q, &w)), &design.plant, FrontEnd::Observer).expect("loop");
     let s0 = cl.initial_state(
@@ -81,9 +82,9 @@ fn monte_carlo_throughput_report() {
 #[ignore = "a timing report, run on demand in release"]
 fn sdp_solve_time_report() {
     use sporadic_core::lmi::{ObserverLmi, lyapunov_decay_certificate};
-    let (scenario, model) =
+    let (_, model) =
         Scenario::from_json(include_str!("../../../assets/presets/example1.json")).expect("preset");
-    let (_, design) = prepare(&scenario).expect("design");
+    let design = prepare(&model).expect("design");
     let lmi = ObserverLmi::new(&design);
     // The 8 × 8 Lyapunov LMI of the solver test: A upper triangular with decay 0.5.
     let a = nalgebra::DMatrix::from_fn(8, 8, |i, j| match (i, j) {
@@ -98,7 +99,9 @@ fn sdp_solve_time_report() {
         best.0 = best.0.min(t.elapsed().as_secs_f64());
         assert!(c.certified);
         let t = Instant::now();
-        let s = lmi.solve(2.0, 0.1, model.margin).expect("solves");
+        let s = lmi
+            .solve(SamplingRate(2.0), DecayRate(0.1), model.margin)
+            .expect("solves");
         best.1 = best.1.min(t.elapsed().as_secs_f64());
         assert!(s.certified);
     }

@@ -1,0 +1,479 @@
+//! The exact Monte-Carlo engine of the sampled closed loop (docs/math.md §8): batches of paths
+//! stepped on the time grid, exact between and at the samples.
+//!
+//! Exactness. Between samples the state flows by s' = F s; the grid step is Φ_h = e^{Fh}. A
+//! sample changes only the p components χ₂ (or the held sample of the zero-order hold):
+//! s⁺ = s + E Δ with Δ = L s⁻ + v (v the measurement noise). For a sample at t_j + τ inside a
+//! grid step, linearity gives
+//!
+//! ```text
+//! s(t_{j+1}) = Φ_h s(t_j) + Σ_i e^{F(h − τ_i)} E Δ_i,
+//! Δ_i = L e^{F τ_i} s(t_j) + Σ_{l<i} L e^{F(τ_i − τ_l)} E Δ_l + v_i,
+//! ```
+//!
+//! so an event needs the p rows L e^{Fτ} and the p columns e^{Fσ} E, not a matrix exponential:
+//! [`propagator`] tabulates them. Paths run in batches of [`LANES`], the state stored
+//! component-major so the grid step is a sparse-row × batch product over contiguous lanes
+//! ([`kernels`]). The batch partition depends only on the number of paths, and each path has
+//! its own random stream, so results do not depend on the number of threads. Per-time
+//! statistics of the paths are in [`statistics`].
+
+pub mod kernels;
+pub mod propagator;
+pub mod statistics;
+
+use nalgebra::{DMatrix, DVector};
+use serde::{Deserialize, Serialize};
+
+use crate::cancel::CancelToken;
+use crate::closed_loop::ClosedLoop;
+use crate::error::{CoreError, Result};
+use crate::progress::Progress;
+use crate::sampling::SampleEvent;
+use kernels::{SimdLevel, simd_level, sparse_row_times, squared_norm_batch, step_batch};
+use propagator::{Propagator, SparseRows};
+
+/// Paths per batch (the width of the vectorized kernel).
+pub const LANES: usize = 32;
+
+/// What one run of the engine is asked to do.
+#[derive(Clone, Debug)]
+pub struct EngineRequest<'a> {
+    pub closed_loop: &'a ClosedLoop,
+    pub initial_state: DVector<f64>,
+    pub horizon: f64,
+    pub step: f64,
+    pub steps: usize,
+    pub paths: usize,
+    /// Sample events of each path (the same for the observer and the baseline).
+    pub events: &'a [Vec<SampleEvent>],
+    pub displayed: usize,
+    /// Read-outs whose squared norms are averaged: (name, rows), e.g. χ̃ and x̃.
+    pub squared_norms: Vec<(&'static str, DMatrix<f64>)>,
+}
+
+/// The full-state record of a displayed path.
+#[derive(Clone, Debug, Serialize, Deserialize, PartialEq)]
+pub struct DisplayedPath {
+    pub index: usize,
+    pub sample_times: Vec<f64>,
+    /// [time][component] on the grid.
+    pub e_p: Vec<Vec<f64>>,
+    pub y_p: Vec<Vec<f64>>,
+    pub y_w: Vec<Vec<f64>>,
+    pub u: Vec<Vec<f64>>,
+    pub x_p: Vec<Vec<f64>>,
+    /// The full state just before and after each sample.
+    pub jumps: Vec<JumpRecord>,
+}
+
+#[derive(Clone, Debug, Serialize, Deserialize, PartialEq)]
+pub struct JumpRecord {
+    pub time: f64,
+    pub before: Vec<f64>,
+    pub after: Vec<f64>,
+    /// y_p(t_k) as sampled (with noise).
+    pub measured_y_p: Vec<f64>,
+}
+
+/// e_p of every path on the grid, kept in the engine's batches: batch b holds paths
+/// b·LANES.. as [time][lane][component].
+#[derive(Clone, Debug)]
+pub struct EpSamples {
+    batches: Vec<Vec<f64>>,
+    paths: usize,
+    steps: usize,
+    p: usize,
+}
+
+impl EpSamples {
+    /// e_p component `r` of every path at grid time `t`, in path order, into `out`.
+    pub fn at(&self, t: usize, r: usize, out: &mut Vec<f64>) {
+        out.clear();
+        for (b, batch) in self.batches.iter().enumerate() {
+            let count = LANES.min(self.paths - b * LANES);
+            let base = t * count * self.p;
+            out.extend((0..count).map(|l| batch[base + l * self.p + r]));
+        }
+    }
+}
+
+/// Raw per-path output of the engine.
+#[derive(Clone, Debug)]
+pub struct EngineOutput {
+    pub e_p: EpSamples,
+    /// Σ over paths of each squared norm, per time (in path order).
+    pub squared_norm_sums: Vec<Vec<f64>>,
+    pub displayed: Vec<DisplayedPath>,
+}
+
+struct Readouts {
+    error: SparseRows,
+    y_p: DMatrix<f64>,
+    y_w: DMatrix<f64>,
+    u: DMatrix<f64>,
+    x_p: DMatrix<f64>,
+}
+
+fn readouts(cl: &ClosedLoop) -> Readouts {
+    let d = cl.layout.dim;
+    let p = cl.error_output.nrows();
+    let np = cl.layout.x_p.len();
+    // e_p = y_p − y_w: split the read-out by the columns of x_p and w.
+    let split = |range: &std::ops::Range<usize>, sign: f64| {
+        DMatrix::from_fn(p, d, |r, c| {
+            if range.contains(&c) {
+                sign * cl.error_output[(r, c)]
+            } else {
+                0.0
+            }
+        })
+    };
+    Readouts {
+        error: SparseRows::of(&cl.error_output),
+        y_p: split(&cl.layout.x_p, 1.0),
+        y_w: split(&cl.layout.w, -1.0),
+        u: cl.input_output.clone(),
+        x_p: DMatrix::from_fn(np, d, |r, c| {
+            if c == cl.layout.x_p.start + r {
+                1.0
+            } else {
+                0.0
+            }
+        }),
+    }
+}
+
+fn rows_of_vec(m: &DMatrix<f64>, s: &DVector<f64>) -> Vec<f64> {
+    (m * s).iter().copied().collect()
+}
+
+/// One lane's jump at a sample: (delay τ into the step, Δ).
+struct PendingJump {
+    lane: usize,
+    tau: f64,
+    delta: [f64; MAX_OUTPUTS],
+}
+
+/// Most regulated outputs p (scenario limit).
+const MAX_OUTPUTS: usize = crate::limits::LIMITS.outputs;
+
+/// Records e_p (into `e_p[time][lane][component]`) and the squared norms at one grid time.
+struct Recorder<'a> {
+    out: &'a Readouts,
+    norms: &'a [SparseRows],
+    count: usize,
+    p: usize,
+}
+
+impl Recorder<'_> {
+    #[inline(always)]
+    fn record<const FMA: bool>(&self, s: &[f64], e_p: &mut [f64], sums: &mut [f64]) {
+        let mut y = [0.0; LANES];
+        for (r, row) in self.out.error.0.iter().enumerate() {
+            sparse_row_times::<FMA>(row, s, &mut y);
+            for (l, yl) in y.iter().enumerate().take(self.count) {
+                e_p[l * self.p + r] = *yl;
+            }
+        }
+        let mut acc = [0.0; LANES];
+        for (k, rows) in self.norms.iter().enumerate() {
+            squared_norm_batch::<FMA>(rows, s, &mut acc);
+            sums[k] = acc[..self.count].iter().sum();
+        }
+    }
+}
+
+/// Simulates one batch, compiled for the best instruction set the CPU has (the arithmetic
+/// differs only by fused multiply-adds; the batch partition never depends on it).
+fn run_batch(
+    req: &EngineRequest<'_>,
+    prop: &Propagator,
+    out: &Readouts,
+    norms: &[SparseRows],
+    first: usize,
+    count: usize,
+) -> EngineOutput {
+    #[cfg(target_arch = "x86_64")]
+    {
+        let level = simd_level();
+        if level >= SimdLevel::Avx512 {
+            // SAFETY: `simd_level` checked that the CPU has the features.
+            return unsafe { run_batch_avx512(req, prop, out, norms, first, count) };
+        }
+        if level >= SimdLevel::Avx2 {
+            // SAFETY: as above.
+            return unsafe { run_batch_avx2(req, prop, out, norms, first, count) };
+        }
+    }
+    run_batch_impl::<false>(req, prop, out, norms, first, count)
+}
+
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "avx512f,avx2,fma")]
+fn run_batch_avx512(
+    req: &EngineRequest<'_>,
+    prop: &Propagator,
+    out: &Readouts,
+    norms: &[SparseRows],
+    first: usize,
+    count: usize,
+) -> EngineOutput {
+    run_batch_impl::<true>(req, prop, out, norms, first, count)
+}
+
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "avx2,fma")]
+fn run_batch_avx2(
+    req: &EngineRequest<'_>,
+    prop: &Propagator,
+    out: &Readouts,
+    norms: &[SparseRows],
+    first: usize,
+    count: usize,
+) -> EngineOutput {
+    run_batch_impl::<true>(req, prop, out, norms, first, count)
+}
+
+/// Simulates one batch of paths `first..first + count` (count ≤ LANES).
+#[inline(always)]
+fn run_batch_impl<const FMA: bool>(
+    req: &EngineRequest<'_>,
+    prop: &Propagator,
+    out: &Readouts,
+    norms: &[SparseRows],
+    first: usize,
+    count: usize,
+) -> EngineOutput {
+    let (d, p, steps, h) = (prop.d, prop.p, req.steps, req.step);
+    let mut s = vec![0.0; d * LANES];
+    let mut next = vec![0.0; d * LANES];
+    for i in 0..d {
+        s[i * LANES..i * LANES + count].fill(req.initial_state[i]);
+    }
+    // e_p of the batch as [time][lane][component], transposed to path order at the end.
+    let stride = count * p;
+    let mut e_p_time = vec![0.0; (steps + 1) * stride];
+    let mut norm_time = vec![0.0; (steps + 1) * norms.len()];
+    let recorder = Recorder {
+        out,
+        norms,
+        count,
+        p,
+    };
+    let mut cursor = vec![0usize; count];
+    let displayed_here: Vec<usize> = (0..count).filter(|&l| first + l < req.displayed).collect();
+    let mut displayed: Vec<DisplayedPath> = displayed_here
+        .iter()
+        .map(|&l| DisplayedPath {
+            index: first + l,
+            sample_times: req.events[first + l].iter().map(|e| e.time).collect(),
+            e_p: Vec::with_capacity(steps + 1),
+            y_p: Vec::with_capacity(steps + 1),
+            y_w: Vec::with_capacity(steps + 1),
+            u: Vec::with_capacity(steps + 1),
+            x_p: Vec::with_capacity(steps + 1),
+            jumps: Vec::new(),
+        })
+        .collect();
+    let record_displayed = |s: &[f64], displayed: &mut [DisplayedPath]| {
+        for (dp, &l) in displayed.iter_mut().zip(&displayed_here) {
+            let col = DVector::from_fn(d, |i, _| s[i * LANES + l]);
+            let y_p = rows_of_vec(&out.y_p, &col);
+            let y_w = rows_of_vec(&out.y_w, &col);
+            dp.e_p
+                .push(y_p.iter().zip(&y_w).map(|(a, b)| a - b).collect());
+            dp.y_p.push(y_p);
+            dp.y_w.push(y_w);
+            dp.u.push(rows_of_vec(&out.u, &col));
+            dp.x_p.push(rows_of_vec(&out.x_p, &col));
+        }
+    };
+    recorder.record::<FMA>(&s, &mut e_p_time[..stride], &mut norm_time[..norms.len()]);
+    record_displayed(&s, &mut displayed);
+    let mut column = vec![0.0; d];
+    let mut correction = vec![0.0; d];
+    let mut scratch = vec![0.0; d * p];
+    let mut pending: Vec<PendingJump> = Vec::new();
+    for j in 0..steps {
+        let t0 = j as f64 * h;
+        let t1 = if j + 1 == steps {
+            req.horizon
+        } else {
+            (j + 1) as f64 * h
+        };
+        // Samples in (t0, t1]: their jumps Δ_i, computed from s(t0) before the batch step.
+        pending.clear();
+        for l in 0..count {
+            let events = &req.events[first + l];
+            let start = cursor[l];
+            let mut end = start;
+            while end < events.len() && events[end].time <= t1 {
+                end += 1;
+            }
+            if end == start {
+                continue;
+            }
+            cursor[l] = end;
+            for (i, c) in column.iter_mut().enumerate() {
+                *c = s[i * LANES + l];
+            }
+            let first_pending = pending.len();
+            for ev in &events[start..end] {
+                let tau = (ev.time - t0).clamp(0.0, h);
+                let mut delta = [0.0; MAX_OUTPUTS];
+                prop.rows_times(tau, &column, &mut delta[..p]);
+                for earlier in &pending[first_pending..] {
+                    prop.inter_times(tau - earlier.tau, &earlier.delta[..p], &mut delta[..p]);
+                }
+                // Only displayed paths need the full state at the sample.
+                if let Some(k) = displayed_here.iter().position(|&x| x == l) {
+                    let mut before = prop.full_times(tau, &DVector::from_column_slice(&column));
+                    for earlier in &pending[first_pending..] {
+                        let mut add = vec![0.0; d];
+                        prop.cols_times(
+                            tau - earlier.tau,
+                            &earlier.delta[..p],
+                            &mut add,
+                            &mut scratch,
+                        );
+                        before += DVector::from_vec(add);
+                    }
+                    let mut after = before.clone();
+                    for (r, &comp) in prop.jump_components.iter().enumerate() {
+                        after[comp] += delta[r] + ev.noise[r];
+                    }
+                    let y = rows_of_vec(&out.y_p, &before);
+                    displayed[k].jumps.push(JumpRecord {
+                        time: ev.time,
+                        before: before.iter().copied().collect(),
+                        after: after.iter().copied().collect(),
+                        measured_y_p: y.iter().zip(&ev.noise).map(|(a, b)| a + b).collect(),
+                    });
+                }
+                for (dv, nv) in delta.iter_mut().zip(&ev.noise) {
+                    *dv += nv;
+                }
+                pending.push(PendingJump {
+                    lane: l,
+                    tau,
+                    delta,
+                });
+            }
+        }
+        step_batch::<FMA>(&prop.phi, &s, &mut next);
+        let mut i = 0;
+        while i < pending.len() {
+            let lane = pending[i].lane;
+            correction.fill(0.0);
+            while i < pending.len() && pending[i].lane == lane {
+                prop.cols_times(
+                    h - pending[i].tau,
+                    &pending[i].delta[..p],
+                    &mut correction,
+                    &mut scratch,
+                );
+                i += 1;
+            }
+            for (r, c) in correction.iter().enumerate() {
+                next[r * LANES + lane] += c;
+            }
+        }
+        std::mem::swap(&mut s, &mut next);
+        let k = j + 1;
+        recorder.record::<FMA>(
+            &s,
+            &mut e_p_time[k * stride..(k + 1) * stride],
+            &mut norm_time[k * norms.len()..(k + 1) * norms.len()],
+        );
+        record_displayed(&s, &mut displayed);
+    }
+    let squared_norm_sums = (0..norms.len())
+        .map(|k| {
+            (0..=steps)
+                .map(|t| norm_time[t * norms.len() + k])
+                .collect()
+        })
+        .collect();
+    let e_p = EpSamples {
+        batches: vec![e_p_time],
+        paths: count,
+        steps,
+        p,
+    };
+    EngineOutput {
+        e_p,
+        squared_norm_sums,
+        displayed,
+    }
+}
+
+/// Runs all paths in batches on `threads` threads; the output is in path order and does not
+/// depend on `threads`.
+pub fn run_engine(
+    req: &EngineRequest<'_>,
+    threads: usize,
+    cancel: &CancelToken,
+    progress: &mut dyn FnMut(Progress),
+    label: &str,
+) -> Result<EngineOutput> {
+    if req.steps == 0 || req.paths == 0 {
+        return Err(CoreError::Invalid {
+            field: "simulation".into(),
+            message: "needs at least one path and one step".into(),
+        });
+    }
+    let prop = Propagator::new(req.closed_loop, req.step)?;
+    let out = readouts(req.closed_loop);
+    let norms: Vec<SparseRows> = req
+        .squared_norms
+        .iter()
+        .map(|(_, m)| SparseRows::of(m))
+        .collect();
+    let batches = req.paths.div_ceil(LANES);
+    let mut done = 0usize;
+    let results = crate::parallel::map_indexed(
+        batches,
+        threads,
+        |b| {
+            cancel.check()?;
+            let first = b * LANES;
+            let count = LANES.min(req.paths - first);
+            Ok(run_batch(req, &prop, &out, &norms, first, count))
+        },
+        &mut |_, _: &Result<EngineOutput>| {
+            done += 1;
+            progress(Progress {
+                fraction: done as f64 / batches as f64,
+                message: format!(
+                    "{label}: {} of {} paths",
+                    (done * LANES).min(req.paths),
+                    req.paths
+                ),
+            });
+        },
+    );
+    let mut e_p = EpSamples {
+        batches: Vec::with_capacity(batches),
+        paths: req.paths,
+        steps: req.steps,
+        p: prop.p,
+    };
+    let mut sums = vec![vec![0.0; req.steps + 1]; norms.len()];
+    let mut displayed = Vec::new();
+    for r in results {
+        let r = r?;
+        e_p.batches.extend(r.e_p.batches);
+        for (acc, part) in sums.iter_mut().zip(&r.squared_norm_sums) {
+            for (a, v) in acc.iter_mut().zip(part) {
+                *a += v;
+            }
+        }
+        displayed.extend(r.displayed);
+    }
+    Ok(EngineOutput {
+        e_p,
+        squared_norm_sums: sums,
+        displayed,
+    })
+}

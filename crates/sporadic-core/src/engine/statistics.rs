@@ -1,0 +1,121 @@
+//! Statistics of the engine's paths: per-time mean, standard error and quantiles of e_p, and
+//! the histogram of the inter-sample gaps.
+
+use serde::{Deserialize, Serialize};
+
+use super::EpSamples;
+use crate::sampling::SampleEvent;
+
+/// Per-time statistics of e_p over the paths.
+#[derive(Clone, Debug, Serialize, Deserialize, PartialEq)]
+pub struct PathStatistics {
+    /// [time][component]
+    pub mean_e_p: Vec<Vec<f64>>,
+    /// Standard error of the mean, [time][component].
+    pub stderr_e_p: Vec<Vec<f64>>,
+    pub quantiles: Quantiles,
+}
+
+#[derive(Clone, Debug, Serialize, Deserialize, PartialEq)]
+pub struct Quantiles {
+    pub p05: Vec<Vec<f64>>,
+    pub p50: Vec<Vec<f64>>,
+    pub p95: Vec<Vec<f64>>,
+}
+
+/// Quantile of sorted data by linear interpolation (Hyndman–Fan type 7).
+fn quantile(sorted: &[f64], q: f64) -> f64 {
+    if sorted.is_empty() {
+        return f64::NAN;
+    }
+    let pos = q * (sorted.len() - 1) as f64;
+    let lo = pos.floor() as usize;
+    let hi = (lo + 1).min(sorted.len() - 1);
+    sorted[lo] + (pos - lo as f64) * (sorted[hi] - sorted[lo])
+}
+
+pub fn statistics(e_p: &EpSamples) -> PathStatistics {
+    let (paths, steps, p) = (e_p.paths, e_p.steps, e_p.p);
+    let n = paths as f64;
+    let mut mean = Vec::with_capacity(steps + 1);
+    let mut stderr = Vec::with_capacity(steps + 1);
+    let (mut q05, mut q50, mut q95) = (Vec::new(), Vec::new(), Vec::new());
+    let mut values = Vec::with_capacity(paths);
+    for t in 0..=steps {
+        let (mut m_row, mut s_row, mut a, mut b, mut c) = (vec![], vec![], vec![], vec![], vec![]);
+        for r in 0..p {
+            e_p.at(t, r, &mut values);
+            let m: f64 = values.iter().sum::<f64>() / n;
+            let var = if paths > 1 {
+                values.iter().map(|v| (v - m) * (v - m)).sum::<f64>() / (n - 1.0)
+            } else {
+                0.0
+            };
+            m_row.push(m);
+            s_row.push((var / n).sqrt());
+            values.sort_by(f64::total_cmp);
+            a.push(quantile(&values, 0.05));
+            b.push(quantile(&values, 0.50));
+            c.push(quantile(&values, 0.95));
+        }
+        mean.push(m_row);
+        stderr.push(s_row);
+        q05.push(a);
+        q50.push(b);
+        q95.push(c);
+    }
+    PathStatistics {
+        mean_e_p: mean,
+        stderr_e_p: stderr,
+        quantiles: Quantiles {
+            p05: q05,
+            p50: q50,
+            p95: q95,
+        },
+    }
+}
+
+/// Inter-sample gaps over all paths (intervals between consecutive samples, the first from
+/// t = 0; the censored stretch after the last sample is not a gap).
+#[derive(Clone, Debug, Serialize, Deserialize, PartialEq)]
+pub struct GapHistogram {
+    pub bin_width: f64,
+    pub counts: Vec<usize>,
+    pub mean_gap: f64,
+    pub max_gap: f64,
+    pub samples: usize,
+}
+
+pub fn gap_histogram(events: &[Vec<SampleEvent>], bins: usize) -> GapHistogram {
+    let mut gaps = Vec::new();
+    for path in events {
+        let mut last = 0.0;
+        for e in path {
+            gaps.push(e.time - last);
+            last = e.time;
+        }
+    }
+    let max_gap = gaps.iter().copied().fold(0.0, f64::max);
+    let bin_width = if max_gap > 0.0 {
+        max_gap / bins as f64
+    } else {
+        1.0
+    };
+    let mut counts = vec![0; bins];
+    for g in &gaps {
+        let k = ((g / bin_width) as usize).min(bins - 1);
+        counts[k] += 1;
+    }
+    let mean_gap = if gaps.is_empty() {
+        f64::NAN
+    } else {
+        gaps.iter().sum::<f64>() / gaps.len() as f64
+    };
+    GapHistogram {
+        bin_width,
+        counts,
+        mean_gap,
+        max_gap,
+        samples: gaps.len(),
+    }
+}

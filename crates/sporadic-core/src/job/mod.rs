@@ -1,0 +1,223 @@
+//! The job layer: the only orchestration in the core. A [`Job`] is what a runner (the CLI
+//! synchronously, the app's thread or Web Worker) asks for; [`run`] validates its scenario
+//! with the job's overrides into one [`Model`] first, then hands the model to the job's own
+//! file (one per job). The numerical modules below never import this one.
+//!
+//! Everything is serde, so a job and its [`Outcome`] cross a worker boundary; a
+//! [`CancelToken`] stops a running job between units of work.
+
+mod check;
+mod search;
+mod simulate;
+mod synthesize;
+mod verify;
+
+use serde::{Deserialize, Serialize};
+
+pub use check::{CheckReport, DimensionsReport};
+pub use simulate::{FrontEndReport, SimulationReport};
+pub use verify::VerifyReport;
+
+use crate::assumptions::check_assumptions;
+use crate::cancel::CancelToken;
+use crate::design::{Design, design};
+use crate::error::{CoreError, Result};
+use crate::progress::Progress;
+use crate::scenario::{Model, Overrides, Scenario, SimulationOverrides};
+use crate::sdp::{SOLVER_NAME, SOLVER_VERSION};
+use crate::synthesis::{CurveReport, MaxDecayReport, MinRateReport, SynthesisReport};
+
+/// A unit of work for a runner.
+#[derive(Clone, Debug, Serialize, Deserialize, PartialEq)]
+#[serde(tag = "kind", rename_all = "snake_case", deny_unknown_fields)]
+pub enum Job {
+    /// Assumptions, dimensions, the regulator and its extended closed loop.
+    Check { scenario: Scenario },
+    /// Q, W at (λ, γ); the values given here override the scenario's.
+    Synthesize {
+        scenario: Scenario,
+        #[serde(default)]
+        sampling_rate: Option<f64>,
+        #[serde(default)]
+        decay_rate: Option<f64>,
+    },
+    /// γ_max(λ).
+    MaxDecay {
+        scenario: Scenario,
+        #[serde(default)]
+        sampling_rate: Option<f64>,
+    },
+    /// λ_min(γ).
+    MinRate { scenario: Scenario, decay_rate: f64 },
+    /// λ_min(γ) on a uniform γ grid, ends included.
+    Curve {
+        scenario: Scenario,
+        decay_from: f64,
+        decay_to: f64,
+        points: usize,
+        #[serde(default)]
+        threads: Option<usize>,
+    },
+    /// Exact verification of the scenario's `observer`.
+    Verify { scenario: Scenario },
+    /// Monte-Carlo of the closed loop (the scenario's observer, or one synthesized).
+    Simulate {
+        scenario: Scenario,
+        #[serde(default)]
+        overrides: SimulationOverrides,
+    },
+}
+
+impl Job {
+    pub fn scenario(&self) -> &Scenario {
+        match self {
+            Job::Check { scenario }
+            | Job::Synthesize { scenario, .. }
+            | Job::MaxDecay { scenario, .. }
+            | Job::MinRate { scenario, .. }
+            | Job::Curve { scenario, .. }
+            | Job::Verify { scenario }
+            | Job::Simulate { scenario, .. } => scenario,
+        }
+    }
+
+    /// Short name, as the CLI's subcommand.
+    pub fn name(&self) -> &'static str {
+        match self {
+            Job::Check { .. } => "check",
+            Job::Synthesize { .. } => "synth",
+            Job::MaxDecay { .. } => "max-decay",
+            Job::MinRate { .. } => "min-rate",
+            Job::Curve { .. } => "curve",
+            Job::Verify { .. } => "verify",
+            Job::Simulate { .. } => "simulate",
+        }
+    }
+
+    /// What the job sets on top of its scenario.
+    pub fn overrides(&self) -> Overrides {
+        match self {
+            Job::Synthesize {
+                sampling_rate,
+                decay_rate,
+                ..
+            } => Overrides {
+                sampling_rate: *sampling_rate,
+                decay_rate: *decay_rate,
+                ..Default::default()
+            },
+            Job::MaxDecay { sampling_rate, .. } => Overrides {
+                sampling_rate: *sampling_rate,
+                ..Default::default()
+            },
+            Job::MinRate { decay_rate, .. } => Overrides {
+                decay_rate: Some(*decay_rate),
+                ..Default::default()
+            },
+            Job::Simulate { overrides, .. } => Overrides {
+                simulation: overrides.clone(),
+                ..Default::default()
+            },
+            Job::Check { .. } | Job::Curve { .. } | Job::Verify { .. } => Overrides::default(),
+        }
+    }
+
+    /// The job's scenario validated with its overrides: the model every job runs on.
+    pub fn model(&self) -> Result<Model> {
+        self.scenario().validate_with(&self.overrides())
+    }
+}
+
+/// What a finished job produced.
+#[derive(Clone, Debug, Serialize, Deserialize, PartialEq)]
+#[serde(tag = "kind", content = "result", rename_all = "snake_case")]
+pub enum JobOutput {
+    Check(Box<CheckReport>),
+    Synthesis(Box<SynthesisReport>),
+    MaxDecay(Box<MaxDecayReport>),
+    MinRate(Box<MinRateReport>),
+    Curve(Box<CurveReport>),
+    Verify(Box<VerifyReport>),
+    Simulation(Box<SimulationReport>),
+}
+
+/// The end of a job: its output or the error that stopped it (serde-able both ways).
+pub type Outcome = std::result::Result<JobOutput, CoreError>;
+
+/// Solver identity for answers that used it.
+#[derive(Clone, Debug, Serialize, Deserialize, PartialEq)]
+pub struct SolverIdentity {
+    pub name: String,
+    pub version: String,
+}
+
+pub fn solver_identity() -> SolverIdentity {
+    SolverIdentity {
+        name: SOLVER_NAME.into(),
+        version: SOLVER_VERSION.into(),
+    }
+}
+
+/// Checks the blocking assumptions of a validated model and builds its regulator.
+pub fn prepare(model: &Model) -> Result<Design> {
+    check_assumptions(model)?.require()?;
+    let design = design(model)?;
+    if let Some((q, w)) = &model.observer {
+        design.check_observer(q, w)?;
+    }
+    Ok(design)
+}
+
+/// The worker threads a job asked for; all cores when it did not say.
+pub(crate) fn resolve_threads(threads: Option<usize>, field: &str) -> Result<usize> {
+    match threads {
+        None => Ok(crate::parallel::default_threads()),
+        Some(0) => Err(CoreError::invalid(
+            field,
+            "must be ≥ 1 (leave it out to use every core)",
+        )),
+        Some(t) => Ok(t),
+    }
+}
+
+/// Runs a job to its end.
+pub fn run(job: &Job, cancel: &CancelToken, progress: &mut dyn FnMut(Progress)) -> Outcome {
+    cancel.check()?;
+    let model = job.model()?;
+    match job {
+        Job::Check { .. } => Ok(JobOutput::Check(Box::new(check::check(&model)?))),
+        Job::Synthesize { .. } => Ok(JobOutput::Synthesis(Box::new(synthesize::run(
+            &model, progress,
+        )?))),
+        Job::MaxDecay { .. } => Ok(JobOutput::MaxDecay(Box::new(search::max_decay(
+            &model, cancel, progress,
+        )?))),
+        Job::MinRate { .. } => Ok(JobOutput::MinRate(Box::new(search::min_rate(
+            &model, cancel,
+        )?))),
+        Job::Curve {
+            decay_from,
+            decay_to,
+            points,
+            threads,
+            ..
+        } => {
+            let request = search::CurveRequest {
+                decay_from: *decay_from,
+                decay_to: *decay_to,
+                points: *points,
+                threads: *threads,
+            };
+            Ok(JobOutput::Curve(Box::new(search::curve(
+                &model, &request, cancel, progress,
+            )?)))
+        }
+        Job::Verify { .. } => Ok(JobOutput::Verify(Box::new(verify::verify(&model)?))),
+        Job::Simulate { overrides, .. } => Ok(JobOutput::Simulation(Box::new(simulate::simulate(
+            &model,
+            overrides.threads,
+            cancel,
+            progress,
+        )?))),
+    }
+}

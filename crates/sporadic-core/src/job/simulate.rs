@@ -1,0 +1,249 @@
+//! The `simulate` job: the Monte-Carlo of the closed loop (the scenario's observer, or one
+//! synthesized and certified at its (λ, γ)), optionally the zero-order-hold baseline on the
+//! very same sampling sequences, with the exact moments beside the estimates.
+
+use nalgebra::DVector;
+use serde::{Deserialize, Serialize};
+
+use crate::cancel::CancelToken;
+use crate::closed_loop::{ClosedLoop, FrontEnd, closed_loop};
+use crate::engine::statistics::{GapHistogram, PathStatistics, gap_histogram, statistics};
+use crate::engine::{DisplayedPath, EngineRequest, run_engine};
+use crate::error::{CoreError, Result};
+use crate::moments::{exact_mean_e_p, exact_rates, exact_second_moments};
+use crate::progress::Progress;
+use crate::rates::SamplingRate;
+use crate::sampling::{SamplingProcess, draw_events};
+use crate::scenario::{Model, Rows, rows_of};
+use crate::synthesis::synthesize_observer;
+
+/// Statistics of one front end (the observer, or the zero-order-hold baseline).
+#[derive(Clone, Debug, Serialize, Deserialize, PartialEq)]
+pub struct FrontEndReport {
+    pub front_end: String,
+    #[serde(flatten)]
+    pub statistics: PathStatistics,
+    /// Exact E[e_p(t)] (Poisson sampling only; also with a true plant that differs from the
+    /// design model, since the mean obeys a linear ODE).
+    pub exact_mean_e_p: Option<Vec<Vec<f64>>>,
+    pub displayed: Vec<DisplayedPath>,
+}
+
+/// The CLI's `simulate` answer.
+#[derive(Clone, Debug, Serialize, Deserialize, PartialEq)]
+pub struct SimulationReport {
+    pub time: Vec<f64>,
+    #[serde(flatten)]
+    pub observer: FrontEndReport,
+    /// Monte-Carlo E‖χ̃(t)‖².
+    pub ms_chi_tilde_mc: Option<Vec<f64>>,
+    /// Exact E‖χ̃(t)‖² (docs/math.md §7), Poisson sampling and matching plant only.
+    pub ms_chi_tilde_exact: Option<Vec<f64>>,
+    /// Monte-Carlo and exact E‖x̃(t)‖², x̃ = (x̃_α, χ̃).
+    pub ms_x_tilde_mc: Option<Vec<f64>>,
+    pub ms_x_tilde_exact: Option<Vec<f64>>,
+    /// The LMI certificate cond(P) e^{−γt} ‖χ̃(0)‖² [eq:27a] (for a synthesized observer).
+    pub certificate_bound: Option<Vec<f64>>,
+    /// Sample instants of the first path.
+    pub sample_times: Vec<f64>,
+    /// Longest inter-sample gap over all paths.
+    pub max_gap: f64,
+    pub gap_histogram: GapHistogram,
+    pub paths: usize,
+    pub seed: u64,
+    pub step: f64,
+    pub horizon: f64,
+    pub process: SamplingProcess,
+    pub outside_theory: bool,
+    pub measurement_noise: f64,
+    pub model_mismatch: bool,
+    /// Where (Q, W) came from: "given" or "synthesized".
+    pub observer_source: String,
+    #[serde(rename = "Q")]
+    pub q: Rows,
+    #[serde(rename = "W")]
+    pub w: Rows,
+    /// Exact mean-square rate of the observer used (Poisson at λ).
+    pub ms_decay_rate: f64,
+    pub baseline: Option<FrontEndReport>,
+    pub notes: Vec<String>,
+}
+
+/// Exact E[e_p] on the run's grid when the process is the theory's (Poisson).
+fn exact_mean_if_poisson(
+    cl: &ClosedLoop,
+    rate: SamplingRate,
+    theory: bool,
+    s0: &DVector<f64>,
+    step: f64,
+    steps: usize,
+) -> Result<Option<Vec<Vec<f64>>>> {
+    if theory {
+        exact_mean_e_p(cl, rate, s0, step, steps).map(Some)
+    } else {
+        Ok(None)
+    }
+}
+
+/// Runs the Monte-Carlo of a validated model on `threads` threads (all cores when None).
+pub(super) fn simulate(
+    model: &Model,
+    threads: Option<usize>,
+    cancel: &CancelToken,
+    progress: &mut dyn FnMut(Progress),
+) -> Result<SimulationReport> {
+    let threads = super::resolve_threads(threads, "threads")?;
+    let design = super::prepare(model)?;
+    let run = &model.simulation;
+    let rate = model.sampling_rate;
+    let p = model.dims.outputs;
+    // The observer: given, or synthesized (and certified) at the scenario's (λ, γ).
+    let (q, w, source, certificate) = match &model.observer {
+        Some((q, w)) => (q.clone(), w.clone(), "given", None),
+        None => {
+            let gamma = model.decay_rate.ok_or_else(|| {
+                CoreError::invalid(
+                    "synthesis.decay_rate",
+                    "simulate needs an observer: give observer {Q, W}, or γ to synthesize one",
+                )
+            })?;
+            progress(Progress::new(0.0, "synthesizing the observer"));
+            let (r, observer) = synthesize_observer(&design, rate, gamma, model.margin)?;
+            let Some((q, w)) = observer else {
+                return Err(CoreError::Design(format!(
+                    "LMI (23) is infeasible at λ = {rate}, γ = {gamma}: no observer to simulate"
+                )));
+            };
+            let cond = r.certificate.as_ref().map(|c| (c.condition_number, gamma));
+            (q, w, "synthesized", cond)
+        }
+    };
+    let plant = run
+        .true_plant
+        .clone()
+        .unwrap_or_else(|| design.plant.clone());
+    let mismatch = run.true_plant.is_some();
+    let cl = closed_loop(&design, Some((&q, &w)), &plant, FrontEnd::Observer)?;
+    let s0 = cl.initial_state(&run.x_p0, &run.w0);
+    let events = draw_events(&run.process, run.horizon, run.noise, p, run.paths, run.seed);
+    let mut squared_norms = Vec::new();
+    if let (Some(tchi), Some(talpha)) = (&cl.chi_tilde, &cl.x_alpha_tilde) {
+        squared_norms.push(("chi_tilde", tchi.clone()));
+        squared_norms.push(("x_alpha_tilde", talpha.clone()));
+    }
+    let request = EngineRequest {
+        closed_loop: &cl,
+        initial_state: s0.clone(),
+        horizon: run.horizon,
+        step: run.step,
+        steps: run.steps,
+        paths: run.paths,
+        events: &events,
+        displayed: run.displayed,
+        squared_norms,
+    };
+    let observed = run_engine(&request, threads, cancel, progress, "hybrid observer")?;
+    let theory = run.process.is_theory();
+    let n = run.paths as f64;
+    let mc = |k: usize| {
+        observed
+            .squared_norm_sums
+            .get(k)
+            .map(|v| v.iter().map(|x| x / n).collect::<Vec<f64>>())
+    };
+    let ms_chi_tilde_mc = mc(0);
+    // ‖x̃‖² = ‖x̃_α‖² + ‖χ̃‖².
+    let ms_x_tilde_mc = match (mc(0), mc(1)) {
+        (Some(c), Some(a)) => Some(c.iter().zip(&a).map(|(x, y)| x + y).collect()),
+        _ => None,
+    };
+    let (ms_chi_tilde_exact, ms_x_tilde_exact) = if theory && !mismatch {
+        exact_second_moments(&design, &q, &w, rate, &cl, &s0, run.step, run.steps)?.unzip()
+    } else {
+        (None, None)
+    };
+    let time = run.time_grid();
+    let certificate_bound = match (certificate, &cl.chi_tilde, theory && !mismatch) {
+        (Some((cond, gamma)), Some(tchi), true) => {
+            let chi0 = (tchi * &s0).norm_squared();
+            Some(
+                time.iter()
+                    .map(|t| cond * (-gamma.get() * t).exp() * chi0)
+                    .collect(),
+            )
+        }
+        _ => None,
+    };
+    let observer = FrontEndReport {
+        front_end: "hybrid observer".into(),
+        statistics: statistics(&observed.e_p),
+        exact_mean_e_p: exact_mean_if_poisson(&cl, rate, theory, &s0, run.step, run.steps)?,
+        displayed: observed.displayed,
+    };
+    let baseline = if run.baseline {
+        let zoh = closed_loop(&design, None, &plant, FrontEnd::ZeroOrderHold)?;
+        let z0 = zoh.initial_state(&run.x_p0, &run.w0);
+        let req = EngineRequest {
+            closed_loop: &zoh,
+            initial_state: z0.clone(),
+            horizon: run.horizon,
+            step: run.step,
+            steps: run.steps,
+            paths: run.paths,
+            events: &events,
+            displayed: run.displayed,
+            squared_norms: Vec::new(),
+        };
+        let out = run_engine(&req, threads, cancel, progress, "zero-order hold")?;
+        Some(FrontEndReport {
+            front_end: "zero-order hold".into(),
+            statistics: statistics(&out.e_p),
+            exact_mean_e_p: exact_mean_if_poisson(&zoh, rate, theory, &z0, run.step, run.steps)?,
+            displayed: out.displayed,
+        })
+    } else {
+        None
+    };
+    let gaps = gap_histogram(&events, 40);
+    let mut notes = vec![
+        "The Monte-Carlo second moment E‖χ̃‖² is dominated by rare long inter-sample gaps and converges slowly in the number of paths; the exact value is the one to trust.".to_string(),
+    ];
+    if !theory {
+        notes.push(format!("Sampling process {} is outside the theory (Poisson): the LMI certificate and the exact moments do not apply; exact_* outputs are null.", run.process.name()));
+    }
+    if mismatch {
+        notes.push("The simulated plant differs from the design model (simulation.true_plant): the exact mean still holds, the second moments of χ̃ and x̃ are not exact.".to_string());
+    }
+    if run.noise > 0.0 {
+        notes.push(format!("Measurement noise of standard deviation {} on each sampled y_p: it does not change the mean; it adds a floor to the second moments.", run.noise));
+    }
+    Ok(SimulationReport {
+        time,
+        observer,
+        ms_chi_tilde_mc,
+        ms_chi_tilde_exact,
+        ms_x_tilde_mc,
+        ms_x_tilde_exact,
+        certificate_bound,
+        sample_times: events
+            .first()
+            .map(|e| e.iter().map(|x| x.time).collect())
+            .unwrap_or_default(),
+        max_gap: gaps.max_gap,
+        gap_histogram: gaps,
+        paths: run.paths,
+        seed: run.seed,
+        step: run.step,
+        horizon: run.horizon,
+        process: run.process,
+        outside_theory: !theory,
+        measurement_noise: run.noise,
+        model_mismatch: mismatch,
+        observer_source: source.into(),
+        q: rows_of(&q),
+        w: rows_of(&w),
+        ms_decay_rate: exact_rates(&design, &q, &w, rate)?.ms_decay_rate,
+        baseline,
+        notes,
+    })
+}

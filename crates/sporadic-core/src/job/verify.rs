@@ -1,0 +1,82 @@
+//! The `verify` job: the exact mean-square verdict of a given design (docs/math.md §7) and its
+//! exact trajectories on the scenario's simulation grid.
+
+use serde::{Deserialize, Serialize};
+
+use crate::closed_loop::{FrontEnd, closed_loop};
+use crate::error::{CoreError, Result};
+use crate::moments::{MomentTrajectories, exact_mean_e_p, exact_rates, exact_second_moments};
+use crate::scenario::Model;
+
+/// The CLI's `verify` answer.
+#[derive(Clone, Debug, Serialize, Deserialize, PartialEq)]
+pub struct VerifyReport {
+    /// λ
+    pub sampling_rate: f64,
+    /// Exact mean-square rate of χ̃ (docs/math.md §7).
+    pub ms_decay_rate: f64,
+    pub mean_decay_rate: f64,
+    pub full_loop_ms_decay_rate: f64,
+    pub full_loop_mean_decay_rate: f64,
+    pub mean_square_stable: bool,
+    pub extended_closed_loop_decay: f64,
+    /// λ − 2 max Re eig 𝔄: no (Q, W) of this structure has a larger mean-square rate.
+    pub best_possible_ms_decay_rate: f64,
+    /// One sentence for people.
+    pub verdict: String,
+    /// Exact trajectories on the scenario's simulation grid (from its initial state).
+    pub time: Vec<f64>,
+    pub trajectories: MomentTrajectories,
+}
+
+pub(super) fn verify(model: &Model) -> Result<VerifyReport> {
+    let design = super::prepare(model)?;
+    let Some((q, w)) = &model.observer else {
+        return Err(CoreError::invalid(
+            "observer",
+            "verify needs a given observer {\"Q\": n×p, \"W\": p×p}",
+        ));
+    };
+    let rate = model.sampling_rate;
+    let exact = exact_rates(&design, q, w, rate)?;
+    let best = design.best_possible_ms_decay_rate(rate);
+    let verdict = if exact.mean_square_stable {
+        format!(
+            "mean-square stable: E‖χ̃‖² decays at rate {:.4} (the full loop at {:.4}); no observer of this structure exceeds {:.4} at λ = {rate}",
+            exact.ms_decay_rate, exact.full_loop_ms_decay_rate, best
+        )
+    } else {
+        format!(
+            "NOT mean-square stable at λ = {rate}: the second moment grows at rate {:.4} (mean {})",
+            -exact.full_loop_ms_decay_rate,
+            if exact.full_loop_mean_decay_rate > 0.0 {
+                "decays".to_string()
+            } else {
+                format!("grows at rate {:.4}", -exact.full_loop_mean_decay_rate)
+            }
+        )
+    };
+    let sim = &model.simulation;
+    let cl = closed_loop(&design, Some((q, w)), &design.plant, FrontEnd::Observer)?;
+    let s0 = cl.initial_state(&sim.x_p0, &sim.w0);
+    let (ms_chi_tilde, ms_full_state) =
+        exact_second_moments(&design, q, w, rate, &cl, &s0, sim.step, sim.steps)?.unzip();
+    let trajectories = MomentTrajectories {
+        mean_e_p: exact_mean_e_p(&cl, rate, &s0, sim.step, sim.steps)?,
+        ms_chi_tilde,
+        ms_full_state,
+    };
+    Ok(VerifyReport {
+        sampling_rate: rate.get(),
+        ms_decay_rate: exact.ms_decay_rate,
+        mean_decay_rate: exact.mean_decay_rate,
+        full_loop_ms_decay_rate: exact.full_loop_ms_decay_rate,
+        full_loop_mean_decay_rate: exact.full_loop_mean_decay_rate,
+        mean_square_stable: exact.mean_square_stable,
+        extended_closed_loop_decay: design.extended_closed_loop_decay,
+        best_possible_ms_decay_rate: best,
+        verdict,
+        time: sim.time_grid(),
+        trajectories,
+    })
+}

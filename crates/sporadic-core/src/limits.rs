@@ -1,0 +1,46 @@
+//! Every documented limit in one place (docs/scenario.md, "Limits"): sizes of the scenario,
+//! of a Monte-Carlo run and of a curve. Inputs beyond a limit are refused with an error that
+//! names the field and the limit; nothing is clamped.
+
+use serde::{Deserialize, Serialize};
+
+/// Size bounds that keep every job interactive. The exact second-moment operator of χ̃ has
+/// dimension (n+p)(n+p+1)/2 and its eigenvalues cost the cube of that, so the bound on the
+/// regulator's state n is the binding one.
+#[derive(Clone, Copy, Debug, Serialize, Deserialize, PartialEq)]
+pub struct Limits {
+    /// n_p, plant states.
+    pub plant_states: usize,
+    /// m, inputs.
+    pub inputs: usize,
+    /// p, regulated outputs.
+    pub outputs: usize,
+    /// q, exosystem states.
+    pub exosystem_states: usize,
+    /// n = n_p + n_ζ + n_z, the state of the extended closed loop 𝔄_c.
+    pub closed_loop_states: usize,
+}
+
+/// The documented size limits.
+pub const LIMITS: Limits = Limits {
+    plant_states: 12,
+    inputs: 4,
+    outputs: 4,
+    exosystem_states: 6,
+    closed_loop_states: 24,
+};
+
+/// Most paths of a Monte-Carlo run.
+pub const MAX_PATHS: usize = 100_000;
+/// Most grid steps (horizon / step) of a run or of the exact trajectories.
+pub const MAX_STEPS: usize = 200_000;
+/// Most stored e_p values, paths × (steps + 1) × p.
+pub const MAX_STORED_VALUES: usize = 20_000_000;
+/// Most paths whose full trajectories are returned.
+pub const MAX_DISPLAYED_PATHS: usize = 16;
+/// Displayed paths when the request does not say (at most the number of paths).
+pub const DEFAULT_DISPLAYED_PATHS: usize = 5;
+/// Most points of a λ(γ) curve.
+pub const MAX_CURVE_POINTS: usize = 400;
+/// Largest Erlang shape k.
+pub const MAX_ERLANG_SHAPE: u32 = 1000;

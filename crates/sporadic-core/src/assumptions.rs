@@ -11,7 +11,7 @@ use crate::linalg::{complexify, eigenvalues, kron, rank, relative_min_singular_v
 use crate::scenario::{Model, Plant, Rows, rows_of};
 
 /// Singular values below this fraction of the largest count as zero in rank tests.
-pub const RANK_TOLERANCE: f64 = 1e-9;
+pub(crate) const RANK_TOLERANCE: f64 = 1e-9;
 
 /// One check of the report.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
@@ -56,7 +56,7 @@ impl AssumptionReport {
 }
 
 /// Formats a complex eigenvalue for messages: `0.8`, `±1i`, `-0.5±2i`.
-pub fn format_eigenvalue(re: f64, im: f64) -> String {
+pub(crate) fn format_eigenvalue(re: f64, im: f64) -> String {
     let r = if re.abs() < 1e-12 { 0.0 } else { re };
     if im.abs() < 1e-12 {
         format!("{}", round_sig(r))
@@ -102,7 +102,11 @@ fn hstack_c(a: &DMatrix<Complex<f64>>, b: &DMatrix<f64>) -> DMatrix<Complex<f64>
 
 /// PBH test at the eigenvalues of `a` with Re ≥ −`shift`: returns the first eigenvalue at
 /// which [A − sI, B] loses rank (stabilizability; pass Aᵀ, Cᵀ for detectability).
-pub fn pbh_failure(a: &DMatrix<f64>, b: &DMatrix<f64>, shift: f64) -> Result<Option<(f64, f64)>> {
+pub(crate) fn pbh_failure(
+    a: &DMatrix<f64>,
+    b: &DMatrix<f64>,
+    shift: f64,
+) -> Result<Option<(f64, f64)>> {
     let scale = 1.0 + a.amax().max(b.amax());
     let tol = 1e-7 * scale;
     for (re, im) in distinct_upper(&eigenvalues(a)?, tol) {
@@ -119,14 +123,14 @@ pub fn pbh_failure(a: &DMatrix<f64>, b: &DMatrix<f64>, shift: f64) -> Result<Opt
 
 /// Neutral stability of S: eigenvalues on the imaginary axis, and the size of the largest
 /// Jordan block of each (1 = semisimple).
-pub struct ExosystemModes {
+pub(crate) struct ExosystemModes {
     /// (Re, Im ≥ 0, largest Jordan block) per distinct eigenvalue.
     pub modes: Vec<(f64, f64, usize)>,
 }
 
 /// Largest Jordan block of each distinct eigenvalue of S: the smallest k with
 /// rank (S − sI)^k = rank (S − sI)^{k+1}.
-pub fn exosystem_modes(s: &DMatrix<f64>) -> Result<ExosystemModes> {
+pub(crate) fn exosystem_modes(s: &DMatrix<f64>) -> Result<ExosystemModes> {
     let q = s.nrows();
     let scale = 1.0 + s.amax();
     // A Jordan block of size k perturbed by rounding splits its eigenvalue by ~ε^{1/k}.
@@ -320,7 +324,7 @@ fn neutral_stability(modes: &ExosystemModes) -> Check {
 
 /// Solves X_p S = A_p X_p + B_p R + E_p, C_p X_p = F_p by the Kronecker form, least-norm
 /// when not unique; fails when no solution exists (resonance).
-pub fn solve_regulator_equations(model: &Model) -> Result<RegulatorEquations> {
+pub(crate) fn solve_regulator_equations(model: &Model) -> Result<RegulatorEquations> {
     let Plant { a, b, e, c, f } = &model.plant;
     let s = &model.exosystem;
     let (np, m, p, q) = (

@@ -212,3 +212,85 @@ impl ClosedLoop {
         s
     }
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::scenario::Scenario;
+
+    fn published() -> (Design, DMatrix<f64>, DMatrix<f64>) {
+        let (_, m) = Scenario::from_json(include_str!(
+            "../../../assets/presets/example1-published.json"
+        ))
+        .expect("preset");
+        let d = crate::design::design(&m).expect("design");
+        let (q, w) = m.observer.expect("published observer");
+        (d, q, w)
+    }
+
+    #[test]
+    fn observer_loop_has_t_between_samples_and_the_paper_reset_at_samples() {
+        let (d, q, w) = published();
+        let cl = closed_loop(&d, Some((&q, &w)), &d.plant, FrontEnd::Observer).expect("loop");
+        let lay = &cl.layout;
+        assert_eq!(lay.dim, 2 + 4 + 2 + d.n + 1 + 2);
+        let block = |m: &DMatrix<f64>, r: &Range<usize>, c: &Range<usize>| {
+            m.view((r.start, c.start), (r.len(), c.len())).into_owned()
+        };
+        // χ' = T χ with T = [[𝔄_c, Q], [0, W]] [eq:eq45].
+        assert_eq!(
+            block(&cl.flow, &lay.chi1, &lay.chi1),
+            d.extended_closed_loop
+        );
+        assert_eq!(block(&cl.flow, &lay.chi1, &lay.chi2), q);
+        assert_eq!(block(&cl.flow, &lay.chi2, &lay.chi2), w);
+        // χ⁺ = L1 χ + L2 e_p: χ₁ kept, χ₂ replaced by e_p − H2 χ₁; nothing else jumps.
+        let i = DMatrix::<f64>::identity(lay.dim, lay.dim);
+        for r in (0..lay.dim).filter(|r| !lay.chi2.contains(r)) {
+            assert_eq!(cl.jump.row(r), i.row(r), "row {r}");
+        }
+        assert_eq!(block(&cl.jump, &lay.chi2, &lay.chi1), -&d.h2);
+        assert_eq!(block(&cl.jump, &lay.chi2, &lay.x_p), d.plant.c);
+        assert_eq!(block(&cl.jump, &lay.chi2, &lay.w), -&d.plant.f);
+        assert_eq!(block(&cl.jump, &lay.chi2, &lay.chi2), DMatrix::zeros(1, 1));
+    }
+
+    #[test]
+    fn zero_order_hold_feeds_the_held_sample_and_only_the_hold_jumps() {
+        let (d, _, _) = published();
+        let cl = closed_loop(&d, None, &d.plant, FrontEnd::ZeroOrderHold).expect("loop");
+        let lay = &cl.layout;
+        assert!(lay.chi1.is_empty() && lay.chi2.len() == 1);
+        // The hold does not flow; the internal model reads it through G2.
+        assert!(cl.flow.row(lay.chi2.start).iter().all(|v| *v == 0.0));
+        let g2 = cl
+            .flow
+            .view((lay.z.start, lay.chi2.start), (lay.z.len(), 1));
+        assert_eq!(g2.into_owned(), d.internal_model.g2);
+        // At a sample the hold becomes e_p = C_p x_p − F_p w.
+        let e_p_row = cl.jump.row(lay.chi2.start).into_owned();
+        assert_eq!(e_p_row, cl.error_output.row(0).into_owned());
+    }
+
+    #[test]
+    fn chi_tilde_vanishes_on_the_steady_state_with_a_perfect_estimate() {
+        // On x_α = Π w with χ₁ = x̃_α = 0 and χ₂ = 0, every error coordinate is zero.
+        let (d, q, w) = published();
+        let cl = closed_loop(&d, Some((&q, &w)), &d.plant, FrontEnd::Observer).expect("loop");
+        let p1 = d.property1.as_ref().expect("Property 1");
+        let lay = &cl.layout;
+        let w0 = DVector::from_vec(vec![0.3, -1.2]);
+        let mut s = DVector::zeros(lay.dim);
+        let x_m = &p1.x_m * &w0;
+        let z = &p1.z * &w0;
+        s.rows_mut(0, x_m.len()).copy_from(&x_m);
+        s.rows_mut(lay.z.start, lay.z.len()).copy_from(&z);
+        s.rows_mut(lay.w.start, lay.w.len()).copy_from(&w0);
+        let chi = cl.chi_tilde.as_ref().expect("χ̃") * &s;
+        assert!(chi.amax() < 1e-12, "{chi}");
+        assert!(
+            (&cl.error_output * &s).amax() < 1e-12,
+            "e_p = 0 on the manifold"
+        );
+    }
+}

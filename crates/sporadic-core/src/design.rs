@@ -155,7 +155,7 @@ impl Design {
 
 /// Monic minimal polynomial of S from its eigenvalues and Jordan indices (real coefficients,
 /// low order first, leading 1 omitted).
-pub fn minimal_polynomial(s: &DMatrix<f64>) -> Result<Vec<f64>> {
+pub(crate) fn minimal_polynomial(s: &DMatrix<f64>) -> Result<Vec<f64>> {
     let modes = exosystem_modes(s)?;
     // Coefficients low order first, including the leading 1.
     let mut poly = vec![1.0];
@@ -187,7 +187,7 @@ pub fn minimal_polynomial(s: &DMatrix<f64>) -> Result<Vec<f64>> {
 
 /// Controllable companion form of s^d + a_{d−1}s^{d−1} + … + a_0: ones on the
 /// superdiagonal, −a in the last row; the input enters the last state.
-pub fn companion(coeffs: &[f64]) -> (DMatrix<f64>, DMatrix<f64>) {
+pub(crate) fn companion(coeffs: &[f64]) -> (DMatrix<f64>, DMatrix<f64>) {
     let d = coeffs.len();
     let mut g1 = DMatrix::zeros(d, d);
     for i in 0..d.saturating_sub(1) {
@@ -205,7 +205,7 @@ pub fn companion(coeffs: &[f64]) -> (DMatrix<f64>, DMatrix<f64>) {
 
 /// The cascade of docs/math.md §4 that the stabilizer must stabilize:
 /// A = [[A_p, B_p D_ζ K], [G2 C_p, G1]], B = [[B_p], [0]], C = [0, K].
-pub fn cascade(
+pub(crate) fn cascade(
     plant: &Plant,
     g1: &DMatrix<f64>,
     g2: &DMatrix<f64>,
@@ -516,5 +516,75 @@ impl Design {
                 internal_model_residual: p.internal_model_residual,
             }),
         }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::linalg::eigenvalues;
+    use crate::scenario::Scenario;
+
+    fn example1() -> Model {
+        Scenario::from_json(include_str!("../../../assets/presets/example1.json"))
+            .expect("preset")
+            .1
+    }
+
+    #[test]
+    fn minimal_polynomial_keeps_jordan_multiplicity_and_drops_repeats() {
+        // Harmonic: s² + 1. Constant plus ramp (a Jordan block at 0): s². Two equal harmonic
+        // blocks (derogatory): still s² + 1.
+        let rot = DMatrix::from_row_slice(2, 2, &[0.0, 1.0, -1.0, 0.0]);
+        assert_eq!(minimal_polynomial(&rot).expect("eig"), vec![1.0, 0.0]);
+        let ramp = DMatrix::from_row_slice(2, 2, &[0.0, 1.0, 0.0, 0.0]);
+        assert_eq!(minimal_polynomial(&ramp).expect("eig"), vec![0.0, 0.0]);
+        let twice = block_diag(&[&rot, &rot]);
+        assert_eq!(minimal_polynomial(&twice).expect("eig"), vec![1.0, 0.0]);
+    }
+
+    #[test]
+    fn companion_form_has_the_polynomial_as_characteristic_polynomial_and_is_controllable() {
+        // s³ + 2 s² + 3 s + 4 → eigenvalues are its roots.
+        let (g1, g2) = companion(&[4.0, 3.0, 2.0]);
+        for (re, im) in eigenvalues(&g1).expect("eig") {
+            let z = nalgebra::Complex::new(re, im);
+            let value = z * z * z + z * z * 2.0 + z * 3.0 + 4.0;
+            assert!(value.norm() < 1e-9, "root {z}: residual {value}");
+        }
+        // [G2, G1 G2, G1² G2] has full rank.
+        let ctrb = block(&[&[Some(&g2), Some(&(&g1 * &g2)), Some(&(&g1 * &g1 * &g2))]]);
+        assert_eq!(crate::linalg::rank(&ctrb, 1e-12).expect("rank"), 3);
+    }
+
+    #[test]
+    fn shifted_lqr_places_both_decays_and_separation_gives_the_spectrum_of_a_c() {
+        let mut m = example1();
+        m.internal_model = None;
+        m.stabilizer = None;
+        for (bc, bo) in [(0.5, 1.0), (2.0, 0.3)] {
+            m.design.control_decay = bc;
+            m.design.estimation_decay = bo;
+            let d = design(&m).expect("automatic design");
+            assert!(d.stabilizer.control_decay > bc);
+            assert!(d.stabilizer.estimation_decay > bo);
+            let want = d
+                .stabilizer
+                .control_decay
+                .min(d.stabilizer.estimation_decay);
+            assert!((d.extended_closed_loop_decay - want).abs() < 1e-6);
+        }
+    }
+
+    #[test]
+    fn property1_solves_the_regulator_equations_of_the_extended_loop() {
+        let d = design(&example1()).expect("design");
+        let p1 = d.property1.as_ref().expect("𝔄_c Hurwitz");
+        let s = &d.exosystem;
+        // X_M S = A_cl X_M + B_cl Z + E_cl, H1 X_M = F_p, Z S = G1 Z.
+        let r1 = &p1.x_m * s - (&d.a_cl * &p1.x_m + &d.b_cl * &p1.z + &d.e_cl);
+        assert!(r1.amax() < 1e-9, "{r1}");
+        assert!((&d.h1 * &p1.x_m - &d.plant.f).amax() < 1e-9);
+        assert!((&p1.z * s - &d.internal_model.g1 * &p1.z).amax() < 1e-9);
     }
 }

@@ -67,7 +67,7 @@ pub(crate) fn triangle_len(n: usize) -> usize {
 }
 
 /// The 1-norm (maximum absolute column sum).
-pub fn norm1(a: &DMatrix<f64>) -> f64 {
+pub(crate) fn norm1(a: &DMatrix<f64>) -> f64 {
     a.column_iter()
         .map(|c| c.iter().map(|x| x.abs()).sum::<f64>())
         .fold(0.0, f64::max)
@@ -178,7 +178,7 @@ fn pade_solve(u: &DMatrix<f64>, v: &DMatrix<f64>) -> Result<DMatrix<f64>> {
 }
 
 /// Kronecker product A ⊗ B.
-pub fn kron(a: &DMatrix<f64>, b: &DMatrix<f64>) -> DMatrix<f64> {
+pub(crate) fn kron(a: &DMatrix<f64>, b: &DMatrix<f64>) -> DMatrix<f64> {
     let (ar, ac) = a.shape();
     let (br, bc) = b.shape();
     let mut out = DMatrix::zeros(ar * br, ac * bc);
@@ -209,7 +209,7 @@ pub fn solve_sylvester(
 }
 
 /// Solves a square system by LU, refusing a (numerically) singular one.
-pub fn solve_square(a: &DMatrix<f64>, b: &DVector<f64>, what: &str) -> Result<DVector<f64>> {
+pub(crate) fn solve_square(a: &DMatrix<f64>, b: &DVector<f64>, what: &str) -> Result<DVector<f64>> {
     let x = a
         .clone()
         .lu()
@@ -224,7 +224,7 @@ pub fn solve_square(a: &DMatrix<f64>, b: &DVector<f64>, what: &str) -> Result<DV
 
 /// Numerical rank of a real matrix: singular values above `rel_tol · σ_max` (and above an
 /// absolute floor for an all-zero matrix).
-pub fn rank(a: &DMatrix<f64>, rel_tol: f64) -> Result<usize> {
+pub(crate) fn rank(a: &DMatrix<f64>, rel_tol: f64) -> Result<usize> {
     ensure_finite(a, "rank")?;
     if a.is_empty() {
         return Ok(0);
@@ -234,7 +234,7 @@ pub fn rank(a: &DMatrix<f64>, rel_tol: f64) -> Result<usize> {
 }
 
 /// Smallest singular value relative to the largest (1 for an empty matrix).
-pub fn relative_min_singular_value_complex(a: &DMatrix<Complex<f64>>) -> f64 {
+pub(crate) fn relative_min_singular_value_complex(a: &DMatrix<Complex<f64>>) -> f64 {
     if a.is_empty() {
         return 1.0;
     }
@@ -245,7 +245,7 @@ pub fn relative_min_singular_value_complex(a: &DMatrix<Complex<f64>>) -> f64 {
 }
 
 /// Numerical rank of a complex matrix (PBH tests at complex eigenvalues).
-pub fn rank_complex(a: &DMatrix<Complex<f64>>, rel_tol: f64) -> usize {
+pub(crate) fn rank_complex(a: &DMatrix<Complex<f64>>, rel_tol: f64) -> usize {
     if a.is_empty() {
         return 0;
     }
@@ -260,7 +260,7 @@ fn count_above(sv: impl Iterator<Item = f64> + Clone, rel_tol: f64) -> usize {
 }
 
 /// The real matrix as a complex one.
-pub fn complexify(a: &DMatrix<f64>) -> DMatrix<Complex<f64>> {
+pub(crate) fn complexify(a: &DMatrix<f64>) -> DMatrix<Complex<f64>> {
     a.map(|x| Complex::new(x, 0.0))
 }
 
@@ -315,7 +315,7 @@ pub fn block_diag(blocks: &[&DMatrix<f64>]) -> DMatrix<f64> {
 /// [[A, −BR⁻¹Bᵀ], [−Q, −Aᵀ]] (Newton iteration with determinant scaling; Roberts 1980,
 /// Byers 1987). Requires (A, B) stabilizable and (Q^½, A) detectable, i.e. no Hamiltonian
 /// eigenvalue on the imaginary axis; otherwise it reports a numerical failure.
-pub fn care(
+pub(crate) fn care(
     a: &DMatrix<f64>,
     b: &DMatrix<f64>,
     q: &DMatrix<f64>,

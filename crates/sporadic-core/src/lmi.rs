@@ -431,3 +431,89 @@ impl ObserverLmi {
         Ok((value.filter(|_| ok), solution.report))
     }
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::scenario::Scenario;
+
+    fn example1() -> crate::design::Design {
+        let (_, m) = Scenario::from_json(include_str!("../../../assets/presets/example1.json"))
+            .expect("preset");
+        crate::design::design(&m).expect("design")
+    }
+
+    #[test]
+    fn unknowns_unpack_to_symmetric_p_and_column_major_q_r() {
+        let layout = Layout { n: 3, p: 2 };
+        let x: Vec<f64> = (0..layout.len()).map(|k| k as f64).collect();
+        let u = layout.unpack(&x);
+        assert_eq!(u.p1, u.p1.transpose());
+        assert_eq!(
+            u.p1[(0, 2)],
+            3.0,
+            "upper triangle column by column: (0,2) is the 4th"
+        );
+        assert_eq!(u.p2[(1, 1)], 8.0);
+        assert_eq!(
+            u.q_bar[(1, 0)],
+            10.0,
+            "Q̄ column-major after P1 (6) and P2 (3)"
+        );
+        assert_eq!(u.r_bar[(0, 1)], 17.0);
+        assert_eq!(layout.len(), 6 + 3 + 6 + 4);
+    }
+
+    #[test]
+    fn the_assembled_parts_recombine_to_lmi_23_at_any_rates() {
+        // The solver sees base + γ·∂γ + λ·∂λ; it must be the LMI evaluated directly.
+        let d = example1();
+        let lmi = ObserverLmi::new(&d);
+        let x: Vec<f64> = (0..lmi.layout.len())
+            .map(|k| ((k * 37) % 11) as f64 / 7.0 - 0.6)
+            .collect();
+        for (rate, decay) in [(2.0, 0.1), (0.3, 1.7)] {
+            let combined = AffineSymMap::combination(&[
+                (1.0, &lmi.base),
+                (decay, &lmi.gamma_part),
+                (rate, &lmi.lambda_part),
+            ])
+            .evaluate(&x);
+            let direct = observer_lmi_matrix(
+                &d.extended,
+                &d.h2,
+                &lmi.layout.unpack(&x),
+                SamplingRate(rate),
+                DecayRate(decay),
+            );
+            assert!((&combined - &direct).amax() < 1e-9 * direct.amax());
+        }
+    }
+
+    #[test]
+    fn observer_is_recovered_from_the_change_of_variables() {
+        // Q̄ = P1 Q, R̄ = P2 (W + H2 Q)  ⇒  Q = P1⁻¹ Q̄, W = P2⁻¹ R̄ − H2 Q.
+        let d = example1();
+        let p1 = DMatrix::from_fn(d.n, d.n, |i, j| if i == j { 2.0 + i as f64 } else { 0.1 });
+        let p2 = DMatrix::from_element(1, 1, 3.0);
+        let q = DMatrix::from_fn(d.n, 1, |i, _| i as f64 - 2.5);
+        let w = DMatrix::from_element(1, 1, -7.0);
+        let u = LmiUnknowns {
+            q_bar: &p1 * &q,
+            r_bar: &p2 * (&w + &d.h2 * &q),
+            p1,
+            p2,
+        };
+        let (q2, w2) = u.observer(&d.h2).expect("P ≻ 0");
+        assert!((q2 - q).amax() < 1e-12 && (w2 - w).amax() < 1e-12);
+    }
+
+    #[test]
+    fn lyapunov_certificate_holds_just_below_the_decay_and_not_above() {
+        let a = DMatrix::from_row_slice(2, 2, &[-1.0, 5.0, 0.0, -2.0]);
+        let below = lyapunov_decay_certificate(&a, 0.9, 1e-6).expect("runs");
+        assert!(below.certified, "{below:?}");
+        let above = lyapunov_decay_certificate(&a, 1.1, 1e-6).expect("runs");
+        assert!(!above.certified);
+    }
+}

@@ -162,7 +162,7 @@ fn sparse(dense: &[f64]) -> Vec<(usize, f64)> {
 
 /// The clarabel settings this crate exposes (the rest stay at clarabel's defaults).
 #[derive(Clone, Debug, PartialEq)]
-pub struct SolverOptions {
+pub(crate) struct SolverOptions {
     pub chordal_decomposition: bool,
     pub presolve: bool,
     pub iterative_refinement: bool,
@@ -328,7 +328,7 @@ impl SdpProblem {
     }
 
     /// Solves with the given solver options.
-    pub fn solve_with(&self, options: &SolverOptions) -> Result<SdpSolution, CoreError> {
+    pub(crate) fn solve_with(&self, options: &SolverOptions) -> Result<SdpSolution, CoreError> {
         let n = self.n_vars;
         // Rows in cone order: zero cone, then one PSD triangle per block.
         let mut cols: Vec<Vec<(usize, f64)>> = vec![Vec::new(); n];

@@ -250,7 +250,7 @@ const MAX_SAMPLING_RATE: f64 = 1e6;
 /// certified λ above it is found by backing off geometrically (the optimum itself sits on the
 /// boundary, where the returned points do not certify); for p > 1, or when that fails, a
 /// bisection on λ ∈ (γ + 2 max Re eig 𝔄, ∞) with certified steps.
-pub fn min_rate_with(
+pub(crate) fn min_rate_with(
     lmi: &ObserverLmi,
     design: &Design,
     decay: DecayRate,
@@ -449,4 +449,69 @@ pub fn curve(
         margin,
         normalization: NORMALIZATION.to_string(),
     })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::scenario::Scenario;
+
+    fn example1() -> Design {
+        let (_, m) = Scenario::from_json(include_str!("../../../assets/presets/example1.json"))
+            .expect("preset");
+        crate::design::design(&m).expect("design")
+    }
+
+    #[test]
+    fn decay_grid_is_uniform_with_both_ends() {
+        let g = DecayGrid {
+            from: 0.02,
+            to: 0.12,
+            points: 6,
+        };
+        let v = g.values();
+        assert_eq!(v.first(), Some(&0.02));
+        assert!((v[5] - 0.12).abs() < 1e-15 && v.len() == 6);
+        assert!(v.windows(2).all(|w| ((w[1] - w[0]) - 0.02).abs() < 1e-12));
+        let one = DecayGrid {
+            from: 0.3,
+            to: 0.3,
+            points: 1,
+        };
+        assert_eq!(one.values(), vec![0.3]);
+    }
+
+    #[test]
+    fn a_feasible_design_is_verified_by_its_exact_rate_and_an_infeasible_one_has_no_observer() {
+        let d = example1();
+        let (ok, observer) =
+            synthesize_observer(&d, SamplingRate(2.0), DecayRate(0.1), 1e-3).expect("runs");
+        assert!(ok.feasible && ok.verified && observer.is_some());
+        assert!(ok.ms_decay_rate.expect("exact") >= 0.1);
+        // Beyond λ − 2 max Re eig 𝔄 no design exists: not certified, nothing reported.
+        let too_fast = d.best_possible_ms_decay_rate(SamplingRate(2.0)) + 0.5;
+        let (bad, none) =
+            synthesize_observer(&d, SamplingRate(2.0), DecayRate(too_fast), 1e-3).expect("runs");
+        assert!(!bad.feasible && !bad.verified && none.is_none());
+        assert!(bad.q.is_none() && bad.ms_decay_rate.is_none());
+    }
+
+    #[test]
+    fn max_decay_accepts_only_certified_steps_below_the_necessary_bound() {
+        let d = example1();
+        let r = max_decay(
+            &d,
+            SamplingRate(2.0),
+            1e-3,
+            &CancelToken::new(),
+            &mut |_| {},
+        )
+        .expect("runs");
+        let g = r.decay_rate_max.expect("feasible at λ = 2");
+        assert!(g < r.necessary_decay_rate);
+        for s in &r.steps {
+            assert!(!s.certified || s.decay_rate <= g, "{s:?}");
+        }
+        assert!(r.design.feasible && r.design.decay_rate == g);
+    }
 }

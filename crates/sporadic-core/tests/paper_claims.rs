@@ -272,15 +272,45 @@ fn automatic_design_works_for_two_inputs_and_two_outputs() {
     assert!(r.design.verified, "{:?}", r.design.ms_decay_rate);
 }
 
+/// The certificate of a synthesized design, rebuilt independently of the solver's assembly:
+/// from the reported P1, P2, Q, W, the generator form He(P M) + γ P + λ (Nᵀ P N − P) of
+/// LMI (23) (docs/math.md §6) has the reported largest eigenvalue, below −ε/2, and
+/// P = diag(P1, P2) has the reported extreme eigenvalues, at least 1/2.
 #[test]
-fn certificate_checks_the_returned_point_by_eigenvalues() {
-    let m = model(EXAMPLE1);
-    let d = design(&m).expect("design");
-    let r = synthesize(&d, LAMBDA_2, GAMMA_0_1, m.margin).expect("runs");
-    let c = r.certificate.expect("certificate");
-    let p1 = DMatrix::from_fn(d.n, d.n, |i, j| r.p1.as_ref().expect("P1")[i][j]);
-    assert!(c.lmi_max_eigenvalue <= -0.5 * m.margin);
-    // P = diag(P1, P2): its smallest eigenvalue is at most P1's.
-    assert!(c.p_min_eigenvalue <= symmetric_eigenvalues(&p1).expect("eig")[0] + 1e-9);
-    assert!(c.condition_number >= 1.0);
+fn certificate_is_the_eigenvalue_check_of_lmi_23_rebuilt_from_p_q_w() {
+    for (text, rate) in [(EXAMPLE1, 2.0), (EXAMPLE2, 4.5)] {
+        let m = model(text);
+        let d = design(&m).expect("design");
+        let r = synthesize(&d, SamplingRate(rate), GAMMA_0_1, m.margin).expect("runs");
+        assert!(r.feasible, "{text}");
+        let c = r.certificate.as_ref().expect("certificate");
+        let matrix = |rows: &Option<Vec<Vec<f64>>>| {
+            sporadic_core::scenario::matrix_of(rows.as_ref().expect("reported"))
+        };
+        let (p1, p2, q, w) = (matrix(&r.p1), matrix(&r.p2), matrix(&r.q), matrix(&r.w));
+        let p = block_diag(&[&p1, &p2]);
+        let mm = error_flow(&d, &q, &w);
+        let nn = jump_reset(d.n, 1);
+        let generator =
+            &p * &mm + mm.transpose() * &p + &p * 0.1 + (nn.transpose() * &p * &nn - &p) * rate;
+        let lmi_max = *symmetric_eigenvalues(&generator)
+            .expect("eig")
+            .last()
+            .expect("n + p");
+        let scale = generator.amax();
+        assert!(
+            (lmi_max - c.lmi_max_eigenvalue).abs() <= 1e-8 * scale,
+            "rebuilt max eig {lmi_max}, reported {}",
+            c.lmi_max_eigenvalue
+        );
+        assert!(
+            lmi_max <= -0.5 * m.margin,
+            "the LMI holds with half its margin"
+        );
+        let p_eigs = symmetric_eigenvalues(&p).expect("eig");
+        let (lo, hi) = (p_eigs[0], *p_eigs.last().expect("n + p"));
+        assert!((lo - c.p_min_eigenvalue).abs() <= 1e-9 * hi);
+        assert!((hi - c.p_max_eigenvalue).abs() <= 1e-9 * hi);
+        assert!(lo >= 0.5 && (c.condition_number - hi / lo).abs() <= 1e-9 * hi / lo);
+    }
 }

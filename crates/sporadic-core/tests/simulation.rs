@@ -256,18 +256,34 @@ fn measurement_noise_and_a_true_plant_are_accepted_and_reported() {
     let r = simulate(
         &s,
         &SimulationOverrides {
-            paths: Some(16),
+            paths: Some(400),
             horizon: Some(4.0),
             ..Default::default()
         },
     )
     .expect("runs");
     assert!(r.model_mismatch && r.measurement_noise == 0.01);
-    assert!(r.observer.exact_mean_e_p.is_some(), "the mean stays exact");
     assert!(
         r.ms_chi_tilde_exact.is_none(),
         "the second moment of χ̃ is not exact any more"
     );
+    // The mean stays exact (a linear ODE for any linear plant, and zero-mean noise does not
+    // move it): the Monte-Carlo mean of the true plant lies within 4 standard errors of it.
+    let exact = r
+        .observer
+        .exact_mean_e_p
+        .as_ref()
+        .expect("the mean stays exact");
+    let stats = &r.observer.statistics;
+    for t in [0.5, 1.0, 2.0, 4.0] {
+        let k = (t / r.step).round() as usize;
+        let (mc, se, ex) = (stats.mean_e_p[k][0], stats.stderr_e_p[k][0], exact[k][0]);
+        assert!(se > 0.0, "t = {t}: the paths differ");
+        assert!(
+            (mc - ex).abs() <= 4.0 * se,
+            "t = {t}: MC {mc} ± {se}, exact {ex}"
+        );
+    }
 }
 
 fn sim_error(s: &Scenario, o: SimulationOverrides) -> CoreError {

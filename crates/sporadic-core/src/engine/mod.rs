@@ -18,8 +18,8 @@
 //! its own random stream, so results do not depend on the number of threads. Per-time
 //! statistics of the paths are in [`statistics`].
 
-pub mod kernels;
-pub mod propagator;
+pub(crate) mod kernels;
+pub(crate) mod propagator;
 pub mod statistics;
 
 use nalgebra::{DMatrix, DVector};
@@ -88,7 +88,7 @@ pub struct EpSamples {
 
 impl EpSamples {
     /// e_p component `r` of every path at grid time `t`, in path order, into `out`.
-    pub fn at(&self, t: usize, r: usize, out: &mut Vec<f64>) {
+    pub(crate) fn at(&self, t: usize, r: usize, out: &mut Vec<f64>) {
         out.clear();
         for (b, batch) in self.batches.iter().enumerate() {
             let count = LANES.min(self.paths - b * LANES);

@@ -2,12 +2,14 @@
 """Snapshot of every CLI command on every preset, to show a refactor changes no answer.
 
     python3 scripts/cli_snapshot.py capture DIR [--cli target/release/sporadic-cli]
-    python3 scripts/cli_snapshot.py compare DIR_BEFORE DIR_AFTER
+    python3 scripts/cli_snapshot.py compare DIR_BEFORE DIR_AFTER [--numeric]
 
 `capture` runs each command below on each preset and writes DIR/<preset>.<command>.out
 (stdout as printed, then a line with the exit status). Wall-clock fields (`solve_time`, the
 solver's own timer) are the only run-to-run differences; `compare` blanks them, then
-reports every file that differs, with the first differing JSON keys.
+reports every file that differs, with the first differing JSON keys. With --numeric it
+reports, per differing file, the largest relative difference of any number instead (for
+changes that are expected to move only rounding).
 """
 import json
 import os
@@ -69,7 +71,31 @@ def keys_differing(a, b, path=""):
     return [] if a == b else [path]
 
 
-def compare(before, after):
+def numbers(v, path=""):
+    if isinstance(v, bool) or v is None or isinstance(v, str):
+        return
+    if isinstance(v, (int, float)):
+        yield path, float(v)
+    elif isinstance(v, dict):
+        for k in v:
+            yield from numbers(v[k], f"{path}.{k}")
+    elif isinstance(v, list):
+        for i, x in enumerate(v):
+            yield from numbers(x, f"{path}[{i}]")
+
+
+def largest_relative_difference(a, b):
+    na, nb = dict(numbers(a)), dict(numbers(b))
+    worst, where = 0.0, ""
+    for k in na.keys() & nb.keys():
+        x, y = na[k], nb[k]
+        d = abs(x - y) / max(abs(x), abs(y), 1e-300) if x != y else 0.0
+        if d > worst:
+            worst, where = d, k
+    return worst, where, sorted(na.keys() ^ nb.keys())[:5]
+
+
+def compare(before, after, numeric=False):
     names = sorted(set(os.listdir(before)) | set(os.listdir(after)))
     same = 0
     for n in names:
@@ -87,6 +113,10 @@ def compare(before, after):
             ja = json.loads(a.split("\n# exit")[0])
             jb = json.loads(b.split("\n# exit")[0])
             detail = ", ".join(keys_differing(ja, jb)[:8])
+            if numeric:
+                worst, where, missing = largest_relative_difference(ja, jb)
+                detail = f"largest relative difference {worst:.1e} at {where}" + (
+                    f"; keys only on one side: {missing}" if missing else "")
         except ValueError:
             la, lb = a.splitlines(), b.splitlines()
             first = next((i for i, (x, y) in enumerate(zip(la, lb)) if x != y), min(len(la), len(lb)))
@@ -101,8 +131,8 @@ if __name__ == "__main__":
         if "--cli" in sys.argv:
             cli = sys.argv[sys.argv.index("--cli") + 1]
         capture(sys.argv[2], cli)
-    elif len(sys.argv) == 4 and sys.argv[1] == "compare":
-        compare(sys.argv[2], sys.argv[3])
+    elif len(sys.argv) in (4, 5) and sys.argv[1] == "compare":
+        compare(sys.argv[2], sys.argv[3], numeric="--numeric" in sys.argv)
     else:
         print(__doc__)
         sys.exit(2)

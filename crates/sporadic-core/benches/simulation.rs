@@ -17,7 +17,7 @@ use sporadic_core::closed_loop::{FrontEnd, closed_loop};
 use sporadic_core::engine::{EngineRequest, run_engine};
 use sporadic_core::job::{Job, JobOutput, prepare, run};
 use sporadic_core::sampling::SamplingProcess;
-use sporadic_core::sampling::draw_events;
+use sporadic_core::sampling::{EventLimits, draw_events};
 use sporadic_core::scenario::Scenario;
 
 const EXAMPLE1: &str = include_str!("../../../assets/presets/example1-published.json");
@@ -32,6 +32,11 @@ fn benches(c: &mut Criterion) {
         &nalgebra::DVector::from_vec(vec![0.0, 1.0]),
     );
     let (paths, steps, h) = (1024, 2000, 0.01);
+    let unbounded = EventLimits {
+        total: usize::MAX,
+        per_step: usize::MAX,
+        step: 0.01,
+    };
     let events = draw_events(
         &SamplingProcess::Poisson { rate: 2.0 },
         20.0,
@@ -39,7 +44,9 @@ fn benches(c: &mut Criterion) {
         1,
         paths,
         1,
-    );
+        &unbounded,
+    )
+    .expect("no caps");
     let tchi = cl.chi_tilde.clone().expect("χ̃");
     let talpha = cl.x_alpha_tilde.clone().expect("x̃_α");
     let req = EngineRequest {

@@ -7,7 +7,9 @@ use nalgebra::{Complex, DMatrix, DVector};
 use serde::{Deserialize, Serialize};
 
 use crate::error::{CoreError, Result};
-use crate::linalg::{complexify, eigenvalues, kron, rank, relative_min_singular_value_complex};
+use crate::linalg::{
+    complexify, eigenvalue_clusters, kron, rank, relative_min_singular_value_complex,
+};
 use crate::scenario::{Model, Plant, Rows, rows_of};
 
 /// Singular values below this fraction of the largest count as zero in rank tests.
@@ -75,18 +77,6 @@ fn round_sig(x: f64) -> f64 {
     (x * scale).round() / scale
 }
 
-/// Eigenvalues with Im ≥ 0 only (one of each conjugate pair), deduplicated.
-fn distinct_upper(eigs: &[(f64, f64)], tol: f64) -> Vec<(f64, f64)> {
-    let mut out: Vec<(f64, f64)> = Vec::new();
-    for &(re, im) in eigs {
-        let im = im.abs();
-        if !out.iter().any(|&(r, i)| (r - re).hypot(i - im) <= tol) {
-            out.push((re, im));
-        }
-    }
-    out
-}
-
 fn shifted(a: &DMatrix<f64>, re: f64, im: f64) -> DMatrix<Complex<f64>> {
     let n = a.nrows();
     complexify(a) - DMatrix::<Complex<f64>>::identity(n, n) * Complex::new(re, im)
@@ -101,21 +91,21 @@ fn hstack_c(a: &DMatrix<Complex<f64>>, b: &DMatrix<f64>) -> DMatrix<Complex<f64>
 }
 
 /// PBH test at the eigenvalues of `a` with Re ≥ −`shift`: returns the first eigenvalue at
-/// which [A − sI, B] loses rank (stabilizability; pass Aᵀ, Cᵀ for detectability).
+/// which [A − sI, B] loses rank (stabilizability; pass Aᵀ, Cᵀ for detectability). Each
+/// eigenvalue is taken as the mean of its cluster ([`eigenvalue_clusters`]), which is accurate
+/// even for a defective one, so the rank test sees the exact eigenvalue.
 pub(crate) fn pbh_failure(
     a: &DMatrix<f64>,
     b: &DMatrix<f64>,
     shift: f64,
 ) -> Result<Option<(f64, f64)>> {
-    let scale = 1.0 + a.amax().max(b.amax());
-    let tol = 1e-7 * scale;
-    for (re, im) in distinct_upper(&eigenvalues(a)?, tol) {
-        if re < -shift - 1e-12 {
+    for c in eigenvalue_clusters(a)? {
+        if c.re < -shift - 1e-12 * (1.0 + a.amax()) {
             continue;
         }
-        let m = hstack_c(&shifted(a, re, im), b);
+        let m = hstack_c(&shifted(a, c.re, c.im), b);
         if relative_min_singular_value_complex(&m) < RANK_TOLERANCE * 10.0 {
-            return Ok(Some((re, im)));
+            return Ok(Some((c.re, c.im)));
         }
     }
     Ok(None)
@@ -132,24 +122,14 @@ pub(crate) struct ExosystemModes {
 /// rank (S − sI)^k = rank (S − sI)^{k+1}.
 pub(crate) fn exosystem_modes(s: &DMatrix<f64>) -> Result<ExosystemModes> {
     let q = s.nrows();
-    let scale = 1.0 + s.amax();
-    // A Jordan block of size k perturbed by rounding splits its eigenvalue by ~ε^{1/k}.
-    let tol = 1e-5 * scale;
-    let eigs = eigenvalues(s)?;
     let mut modes = Vec::new();
-    for (re, im) in distinct_upper(&eigs, tol) {
-        // Snap to the cluster mean so the rank tests see the exact (defective) eigenvalue.
-        let cluster: Vec<&(f64, f64)> = eigs
-            .iter()
-            .filter(|(r, i)| (r - re).hypot(i.abs() - im) <= tol)
-            .collect();
-        let mre = cluster.iter().map(|c| c.0).sum::<f64>() / cluster.len() as f64;
-        let mim = cluster.iter().map(|c| c.1.abs()).sum::<f64>() / cluster.len() as f64;
-        let base = shifted(s, mre, mim);
+    for c in eigenvalue_clusters(s)? {
+        // The cluster mean is the exact (defective) eigenvalue to rounding: rank tests there.
+        let base = shifted(s, c.re, c.im);
         let mut power = DMatrix::<Complex<f64>>::identity(q, q);
         let mut prev_rank = q;
         let mut index = 0;
-        for k in 1..=q {
+        for k in 1..=c.multiplicity.min(q) {
             power = &power * &base;
             let r = crate::linalg::rank_complex(&power, 1e-8);
             if r == prev_rank {
@@ -158,7 +138,7 @@ pub(crate) fn exosystem_modes(s: &DMatrix<f64>) -> Result<ExosystemModes> {
             prev_rank = r;
             index = k;
         }
-        modes.push((mre, mim, index.max(1)));
+        modes.push((c.re, c.im, index.max(1)));
     }
     Ok(ExosystemModes { modes })
 }

@@ -44,3 +44,18 @@ pub const DEFAULT_DISPLAYED_PATHS: usize = 5;
 pub const MAX_CURVE_POINTS: usize = 400;
 /// Largest Erlang shape k.
 pub const MAX_ERLANG_SHAPE: u32 = 1000;
+/// Most sample instants drawn over all paths of a run (counted while drawing).
+pub const MAX_SAMPLES: usize = 5_000_000;
+/// Most samples of one path within one grid step (counted while drawing): the grid must
+/// resolve the sampling.
+pub const MAX_SAMPLES_PER_STEP: usize = 64;
+/// Largest mean number of samples per grid step, λ·h (checked before drawing).
+pub const MAX_MEAN_SAMPLES_PER_STEP: f64 = 8.0;
+/// Most values of the displayed paths' full trajectories, displayed × (steps + 1) ×
+/// (2p + m + n_p).
+pub const MAX_DISPLAYED_VALUES: usize = 8_000_000;
+/// Most multiply-adds of the Monte-Carlo engine, paths × steps × dim(s)² × front ends.
+pub const MAX_ENGINE_WORK: f64 = 4e10;
+/// Most multiply-adds of the exact second-moment trajectories, (steps + 30 D) × D² with D
+/// the half-vectorized dimension of the full error state (2n + p).
+pub const MAX_MOMENT_WORK: f64 = 2e10;

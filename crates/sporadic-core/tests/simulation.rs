@@ -9,7 +9,7 @@ use common::{EXAMPLE1, EXAMPLE1_PUBLISHED, EXAMPLE2, prepared, scenario, simulat
 use nalgebra::{DMatrix, DVector};
 use sporadic_core::closed_loop::{FrontEnd, closed_loop};
 use sporadic_core::engine::{EngineRequest, run_engine};
-use sporadic_core::sampling::SampleEvent;
+use sporadic_core::sampling::PathEvents;
 use sporadic_core::scenario::{Baseline, ProcessKind, Scenario};
 use sporadic_core::{CancelToken, CoreError, SimulationOverrides};
 
@@ -37,15 +37,7 @@ fn exact_simulation_matches_an_independent_rk4_integration_on_a_fixed_sampling_s
     let s0 = cl.initial_state(&x0, &w0);
     // Deterministic samples: inside steps, two in one step, and one exactly on a grid point.
     let times = [0.137, 0.5203, 0.5271, 1.0, 1.61803, 2.25, 2.7];
-    let events = vec![
-        times
-            .iter()
-            .map(|&t| SampleEvent {
-                time: t,
-                noise: vec![0.0],
-            })
-            .collect::<Vec<_>>(),
-    ];
+    let events = vec![PathEvents::at_times(times.to_vec())];
     let (h, steps) = (0.01, 300);
     let req = EngineRequest {
         closed_loop: &cl,

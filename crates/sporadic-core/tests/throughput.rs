@@ -9,7 +9,7 @@ use sporadic_core::closed_loop::{FrontEnd, closed_loop};
 use sporadic_core::engine::{EngineRequest, run_engine};
 use sporadic_core::job::prepare;
 use sporadic_core::sampling::SamplingProcess;
-use sporadic_core::sampling::draw_events;
+use sporadic_core::sampling::{EventLimits, draw_events};
 use sporadic_core::scenario::Scenario;
 use sporadic_core::{CancelToken, DecayRate, SamplingRate};
 
@@ -34,6 +34,11 @@ fn monte_carlo_throughput_report() {
         &nalgebra::DVector::from_vec(vec![0.0, 1.0]),
     );
     let paths = 1024;
+    let unbounded = EventLimits {
+        total: usize::MAX,
+        per_step: usize::MAX,
+        step: 0.01,
+    };
     let events = draw_events(
         &SamplingProcess::Poisson { rate: 2.0 },
         20.0,
@@ -41,7 +46,9 @@ fn monte_carlo_throughput_report() {
         1,
         paths,
         1,
-    );
+        &unbounded,
+    )
+    .expect("no caps");
     let req = EngineRequest {
         closed_loop: &cl,
         initial_state: s0,

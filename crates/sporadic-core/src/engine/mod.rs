@@ -29,7 +29,7 @@ use crate::cancel::CancelToken;
 use crate::closed_loop::ClosedLoop;
 use crate::error::{CoreError, Result};
 use crate::progress::Progress;
-use crate::sampling::SampleEvent;
+use crate::sampling::PathEvents;
 use kernels::{SimdLevel, simd_level, sparse_row_times, squared_norm_batch, step_batch};
 use propagator::{Propagator, SparseRows};
 
@@ -46,7 +46,7 @@ pub struct EngineRequest<'a> {
     pub steps: usize,
     pub paths: usize,
     /// Sample events of each path (the same for the observer and the baseline).
-    pub events: &'a [Vec<SampleEvent>],
+    pub events: &'a [PathEvents],
     pub displayed: usize,
     /// Read-outs whose squared norms are averaged: (name, rows), e.g. χ̃ and x̃.
     pub squared_norms: Vec<(&'static str, DMatrix<f64>)>,
@@ -267,7 +267,7 @@ fn run_batch_impl<const FMA: bool>(
         .iter()
         .map(|&l| DisplayedPath {
             index: first + l,
-            sample_times: req.events[first + l].iter().map(|e| e.time).collect(),
+            sample_times: req.events[first + l].times.clone(),
             e_p: Vec::with_capacity(steps + 1),
             y_p: Vec::with_capacity(steps + 1),
             y_w: Vec::with_capacity(steps + 1),
@@ -308,7 +308,7 @@ fn run_batch_impl<const FMA: bool>(
             let events = &req.events[first + l];
             let start = cursor[l];
             let mut end = start;
-            while end < events.len() && events[end].time <= t1 {
+            while end < events.len() && events.times[end] <= t1 {
                 end += 1;
             }
             if end == start {
@@ -319,8 +319,11 @@ fn run_batch_impl<const FMA: bool>(
                 *c = s[i * LANES + l];
             }
             let first_pending = pending.len();
-            for ev in &events[start..end] {
-                let tau = (ev.time - t0).clamp(0.0, h);
+            for sample in start..end {
+                let time = events.times[sample];
+                let mut noise = [0.0; MAX_OUTPUTS];
+                events.noise_of(sample, p, &mut noise);
+                let tau = (time - t0).clamp(0.0, h);
                 let mut delta = [0.0; MAX_OUTPUTS];
                 prop.rows_times(tau, &column, &mut delta[..p]);
                 for earlier in &pending[first_pending..] {
@@ -341,17 +344,17 @@ fn run_batch_impl<const FMA: bool>(
                     }
                     let mut after = before.clone();
                     for (r, &comp) in prop.jump_components.iter().enumerate() {
-                        after[comp] += delta[r] + ev.noise[r];
+                        after[comp] += delta[r] + noise[r];
                     }
                     let y = rows_of_vec(&out.y_p, &before);
                     displayed[k].jumps.push(JumpRecord {
-                        time: ev.time,
+                        time,
                         before: before.iter().copied().collect(),
                         after: after.iter().copied().collect(),
-                        measured_y_p: y.iter().zip(&ev.noise).map(|(a, b)| a + b).collect(),
+                        measured_y_p: y.iter().zip(&noise).map(|(a, b)| a + b).collect(),
                     });
                 }
-                for (dv, nv) in delta.iter_mut().zip(&ev.noise) {
+                for (dv, nv) in delta[..p].iter_mut().zip(&noise) {
                     *dv += nv;
                 }
                 pending.push(PendingJump {
@@ -406,6 +409,12 @@ fn run_batch_impl<const FMA: bool>(
         squared_norm_sums,
         displayed,
     }
+}
+
+/// Refuses a grid step the event tables of `cl` cannot serve (too stiff, tables too big),
+/// before any sample is drawn.
+pub fn check_step(cl: &ClosedLoop, step: f64) -> Result<()> {
+    propagator::sub_grid(cl, step).map(|_| ())
 }
 
 /// Runs all paths in batches on `threads` threads; the output is in path order and does not

@@ -61,6 +61,37 @@ pub(crate) struct Propagator {
     pub(crate) jump_components: Vec<usize>,
 }
 
+/// The sub-grid size M of the event tables for grid step h, refusing a step too stiff for
+/// the closed loop or tables too big for a browser tab: cheap, checked before any work.
+pub(crate) fn sub_grid(cl: &ClosedLoop, h: f64) -> Result<usize> {
+    let (d, p) = (cl.layout.dim, cl.layout.chi2.len());
+    let theta = norm1(&cl.flow) * h;
+    let m = if theta <= 0.25 {
+        1
+    } else {
+        (theta / 0.25).log2().ceil().exp2() as usize
+    };
+    if m > 1 << 14 {
+        return Err(CoreError::invalid(
+            "simulation.step",
+            format!("‖F_cl‖·h = {theta:.3e} is too stiff for this step; use a smaller step"),
+        ));
+    }
+    // The tables hold (M + 1)(d² + K p (2d + p)) numbers; refuse what would not fit in a
+    // browser tab rather than run out of memory.
+    let entries = (m + 1) * (d * d + 2 * MAX_TERMS.min(20) * p * d + 20 * p * p);
+    if entries > MAX_TABLE_ENTRIES {
+        return Err(CoreError::invalid(
+            "simulation.step",
+            format!(
+                "the closed loop is too stiff for this step (‖F_cl‖·h = {theta:.3e}: the event tables would need {} MB); use a smaller step",
+                entries * 8 / 1_000_000
+            ),
+        ));
+    }
+    Ok(m)
+}
+
 impl Propagator {
     /// Tables for the closed loop `cl` and grid step `h`.
     pub(crate) fn new(cl: &ClosedLoop, h: f64) -> Result<Self> {
@@ -79,32 +110,7 @@ impl Propagator {
         let l = DMatrix::from_fn(p, d, |r, c| jmi[(jump_components[r], c)]);
         let e = DMatrix::from_fn(d, p, |i, r| if i == jump_components[r] { 1.0 } else { 0.0 });
         let flow = cl.flow.clone();
-        let theta = norm1(&flow) * h;
-        let m = if theta <= 0.25 {
-            1
-        } else {
-            (theta / 0.25).log2().ceil().exp2() as usize
-        };
-        if m > 1 << 14 {
-            return Err(CoreError::Invalid {
-                field: "simulation.step".into(),
-                message: format!(
-                    "‖F_cl‖·h = {theta:.3e} is too stiff for this step; use a smaller step"
-                ),
-            });
-        }
-        // The tables hold (M + 1)(d² + K p (2d + p)) numbers; refuse what would not fit in a
-        // browser tab rather than run out of memory.
-        let entries = (m + 1) * (d * d + 2 * MAX_TERMS.min(20) * p * d + 20 * p * p);
-        if entries > MAX_TABLE_ENTRIES {
-            return Err(CoreError::Invalid {
-                field: "simulation.step".into(),
-                message: format!(
-                    "the closed loop is too stiff for this step (‖F_cl‖·h = {theta:.3e}: the event tables would need {} MB); use a smaller step",
-                    entries * 8 / 1_000_000
-                ),
-            });
-        }
+        let m = sub_grid(cl, h)?;
         let sigma = h / m as f64;
         // Truncation of the Taylor series of e^{Fr}, r < σ: θ^K/K! · e^θ with θ ≤ 1/4.
         let th = norm1(&flow) * sigma;

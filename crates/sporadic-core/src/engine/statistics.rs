@@ -4,7 +4,7 @@
 use serde::{Deserialize, Serialize};
 
 use super::EpSamples;
-use crate::sampling::SampleEvent;
+use crate::sampling::PathEvents;
 
 /// Per-time statistics of e_p over the paths.
 #[derive(Clone, Debug, Serialize, Deserialize, PartialEq)]
@@ -86,13 +86,13 @@ pub struct GapHistogram {
     pub samples: usize,
 }
 
-pub fn gap_histogram(events: &[Vec<SampleEvent>], bins: usize) -> GapHistogram {
+pub fn gap_histogram(events: &[PathEvents], bins: usize) -> GapHistogram {
     let mut gaps = Vec::new();
     for path in events {
         let mut last = 0.0;
-        for e in path {
-            gaps.push(e.time - last);
-            last = e.time;
+        for &t in &path.times {
+            gaps.push(t - last);
+            last = t;
         }
     }
     let max_gap = gaps.iter().copied().fold(0.0, f64::max);

@@ -7,6 +7,7 @@
 //! [`CancelToken`] stops a running job between units of work.
 
 mod check;
+mod cost;
 mod search;
 mod simulate;
 mod synthesize;

@@ -94,6 +94,7 @@ pub(super) fn simulate(
 ) -> Result<SimulationReport> {
     let threads = super::resolve_threads(threads, "threads")?;
     let design = super::prepare(model)?;
+    let limits = super::cost::simulation(model, &design)?;
     let run = &model.simulation;
     let rate = model.sampling_rate;
     let p = model.dims.outputs;
@@ -125,7 +126,18 @@ pub(super) fn simulate(
     let mismatch = run.true_plant.is_some();
     let cl = closed_loop(&design, Some((&q, &w)), &plant, FrontEnd::Observer)?;
     let s0 = cl.initial_state(&run.x_p0, &run.w0);
-    let events = draw_events(&run.process, run.horizon, run.noise, p, run.paths, run.seed);
+    // The stiffness check of the event tables runs before any sample is drawn.
+    crate::engine::check_step(&cl, run.step)?;
+    let events = draw_events(
+        &run.process,
+        run.horizon,
+        run.noise,
+        p,
+        run.paths,
+        run.seed,
+        &limits,
+    )
+    .map_err(|cap| super::cost::event_cap_error(cap, &run.process))?;
     let mut squared_norms = Vec::new();
     if let (Some(tchi), Some(talpha)) = (&cl.chi_tilde, &cl.x_alpha_tilde) {
         squared_norms.push(("chi_tilde", tchi.clone()));
@@ -225,10 +237,7 @@ pub(super) fn simulate(
         ms_x_tilde_mc,
         ms_x_tilde_exact,
         certificate_bound,
-        sample_times: events
-            .first()
-            .map(|e| e.iter().map(|x| x.time).collect())
-            .unwrap_or_default(),
+        sample_times: events.first().map(|e| e.times.clone()).unwrap_or_default(),
         max_gap: gaps.max_gap,
         gap_histogram: gaps,
         paths: run.paths,

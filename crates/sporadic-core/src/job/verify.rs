@@ -31,6 +31,7 @@ pub struct VerifyReport {
 
 pub(super) fn verify(model: &Model) -> Result<VerifyReport> {
     let design = super::prepare(model)?;
+    super::cost::exact_moments(model, &design)?;
     let Some((q, w)) = &model.observer else {
         return Err(CoreError::invalid(
             "observer",

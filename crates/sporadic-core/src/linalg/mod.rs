@@ -1,7 +1,10 @@
 //! Small dense helpers over nalgebra that the rest of the core shares: eigenvalues and
 //! spectral abscissa, the matrix exponential, Kronecker products and half-vectorization,
 //! Sylvester equations, numerical rank (real and complex), block assembly, and the
-//! continuous-time algebraic Riccati equation.
+//! continuous-time algebraic Riccati equation. The real Schur form is the project's own
+//! ([`schur`]): nalgebra's fails on nilpotent and defective matrices.
+
+pub mod schur;
 
 use nalgebra::{Complex, DMatrix, DVector};
 
@@ -19,20 +22,98 @@ fn ensure_finite(a: &DMatrix<f64>, what: &str) -> Result<()> {
     }
 }
 
-/// Eigenvalues (real, imaginary) of a general real square matrix, through nalgebra's real
-/// Schur form. Fails instead of looping on non-finite input.
+/// Eigenvalues (real, imaginary) of a general real square matrix, through its real Schur form
+/// ([`schur::RealSchur`]). Fails instead of looping on non-finite input.
 pub fn eigenvalues(a: &DMatrix<f64>) -> Result<Vec<(f64, f64)>> {
     ensure_finite(a, "eigenvalues")?;
-    if a.is_empty() {
-        return Ok(Vec::new());
-    }
-    let schur = nalgebra::linalg::Schur::try_new(a.clone(), f64::EPSILON, 10_000 * a.nrows())
-        .ok_or_else(|| numerical("Schur iteration did not converge"))?;
-    Ok(schur
-        .complex_eigenvalues()
+    schur::RealSchur::new(a)
+        .map(|s| s.eigenvalues)
+        .map_err(|e| {
+            numerical(format!(
+                "the QR iteration did not converge on a {n}×{n} matrix ({} eigenvalues left)",
+                e.remaining,
+                n = a.nrows()
+            ))
+        })
+}
+
+/// One eigenvalue of the exact matrix as the computed ones stand for it: the mean of a
+/// cluster (Im ≥ 0) and its algebraic multiplicity.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub(crate) struct EigenCluster {
+    pub re: f64,
+    /// ≥ 0: one of each conjugate pair.
+    pub im: f64,
+    pub multiplicity: usize,
+}
+
+/// The distinct eigenvalues of A with their multiplicities. A backward-stable method moves an
+/// eigenvalue of algebraic multiplicity k (a Jordan block of size k) by up to about
+/// (ε‖A‖)^{1/k}, so computed eigenvalues are grouped by single linkage with a tolerance that
+/// grows with the group: 4 (8ε)^{1/k} ‖T‖_F for a group of k (T the Schur form of the
+/// balanced matrix, whose norm is the scale the errors have). The mean of a group is accurate
+/// to O(ε): it is the trace of the invariant subspace divided by k.
+pub(crate) fn eigenvalue_clusters(a: &DMatrix<f64>) -> Result<Vec<EigenCluster>> {
+    ensure_finite(a, "eigenvalues")?;
+    let schur = schur::RealSchur::new(a).map_err(|e| {
+        numerical(format!(
+            "the QR iteration did not converge ({} eigenvalues left)",
+            e.remaining
+        ))
+    })?;
+    let scale = schur.t.norm().max(f64::MIN_POSITIVE);
+    let tol = |k: usize| 4.0 * (8.0 * f64::EPSILON).powf(1.0 / k.max(1) as f64) * scale;
+    // Points in the upper half-plane; each cluster keeps its points.
+    let mut clusters: Vec<Vec<(f64, f64)>> = schur
+        .eigenvalues
         .iter()
-        .map(|z| (z.re, z.im))
+        .map(|&(re, im)| vec![(re, im.abs())])
+        .collect();
+    let multiplicity = |c: &[(f64, f64)]| {
+        let im = c.iter().map(|p| p.1).sum::<f64>() / c.len() as f64;
+        // Conjugate pairs both land here: a complex eigenvalue of multiplicity k has 2k.
+        if im > tol(c.len()) {
+            c.len().div_ceil(2)
+        } else {
+            c.len()
+        }
+    };
+    loop {
+        let mut merge = None;
+        'search: for i in 0..clusters.len() {
+            for j in i + 1..clusters.len() {
+                let k = multiplicity(&[clusters[i].clone(), clusters[j].clone()].concat());
+                let d = clusters[i]
+                    .iter()
+                    .flat_map(|p| {
+                        clusters[j]
+                            .iter()
+                            .map(move |q| hypot2(p.0 - q.0, p.1 - q.1))
+                    })
+                    .fold(f64::INFINITY, f64::min);
+                if d <= tol(k) {
+                    merge = Some((i, j));
+                    break 'search;
+                }
+            }
+        }
+        let Some((i, j)) = merge else { break };
+        let moved = clusters.swap_remove(j);
+        clusters[i].extend(moved);
+    }
+    Ok(clusters
+        .iter()
+        .map(|c| EigenCluster {
+            re: c.iter().map(|p| p.0).sum::<f64>() / c.len() as f64,
+            im: c.iter().map(|p| p.1).sum::<f64>() / c.len() as f64,
+            multiplicity: multiplicity(c),
+        })
         .collect())
+}
+
+/// √(x² + y²) with + − × ÷ √ only (the same bits on every target).
+fn hypot2(x: f64, y: f64) -> f64 {
+    (x * x + y * y).sqrt()
 }
 
 /// max Re eig(A): the spectral abscissa. −spectral_abscissa is the decay of ẋ = A x.

@@ -310,3 +310,63 @@ fn simulate_output_does_not_depend_on_threads_and_non_poisson_is_flagged() {
     assert_eq!(code, 2);
     assert!(err.contains("simulation.step"), "{err}");
 }
+
+#[test]
+fn flags_are_validated_before_any_work_and_name_their_flag() {
+    for value in ["0", "inf", "NaN", "1e309", "-1"] {
+        let (code, v, err) = run(&["synth", &preset("example1"), "--sampling-rate", value]);
+        assert_eq!(code, 2, "--sampling-rate {value}: {err}");
+        assert!(v.is_null());
+        assert!(err.contains("sampling.rate (--sampling-rate)"), "{err}");
+    }
+    let (code, _, err) = run(&["synth", &preset("example1"), "--decay-rate", "0"]);
+    assert_eq!(code, 2);
+    assert!(err.contains("synthesis.decay_rate (--decay-rate)"), "{err}");
+    let (code, _, err) = run(&["simulate", &preset("example1"), "--displayed-paths", "17"]);
+    assert_eq!(code, 2, "a documented limit is refused, not clamped");
+    assert!(
+        err.contains("(--displayed-paths): must be at most 16"),
+        "{err}"
+    );
+    for cmd in [
+        vec!["simulate", "--threads", "0"],
+        vec![
+            "curve",
+            "--decay-from",
+            "0.05",
+            "--decay-to",
+            "0.1",
+            "--points",
+            "2",
+            "--threads",
+            "0",
+        ],
+    ] {
+        let mut args = vec![cmd[0]];
+        let p = preset("example1");
+        args.push(&p);
+        args.extend(&cmd[1..]);
+        let (code, _, err) = run(&args);
+        assert_eq!(code, 2, "{args:?}");
+        assert!(err.contains("threads (--threads): must be ≥ 1"), "{err}");
+    }
+}
+
+#[test]
+fn an_unstable_given_stabilizer_is_a_result_with_exit_0() {
+    let text = std::fs::read_to_string(preset("example1-published")).expect("preset");
+    let mut v: Value = serde_json::from_str(&text).expect("json");
+    v["stabilizer"]["A"][0][0] = serde_json::json!(20.0);
+    let path = temp_file("unstable_stabilizer.json", &v.to_string());
+    let (code, out, err) = run(&["verify", path.to_str().expect("path")]);
+    assert_eq!(code, 0, "{err}");
+    assert_eq!(out["mean_square_stable"], false);
+    assert!(out["full_loop_ms_decay_rate"].as_f64().expect("rate") < 0.0);
+    assert!(
+        out["verdict"]
+            .as_str()
+            .expect("verdict")
+            .contains("rightmost eigenvalue"),
+        "{out}"
+    );
+}

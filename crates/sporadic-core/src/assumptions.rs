@@ -19,6 +19,8 @@ pub(crate) const RANK_TOLERANCE: f64 = 1e-9;
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 pub struct Check {
     pub name: String,
+    /// The scenario fields the check is about (e.g. `plant.A`, `plant.B`).
+    pub fields: Vec<String>,
     pub holds: bool,
     /// When false, the check failing does not prevent a design (it is reported as a warning).
     pub blocking: bool,
@@ -51,6 +53,7 @@ impl AssumptionReport {
             None => Ok(()),
             Some(c) => Err(CoreError::Assumption {
                 name: c.name.clone(),
+                fields: c.fields.clone(),
                 detail: c.detail.clone(),
             }),
         }
@@ -151,6 +154,7 @@ pub fn check_assumptions(model: &Model) -> Result<AssumptionReport> {
     let stab = pbh_failure(a, b, 0.0)?;
     checks.push(Check {
         name: "stabilizable (A_p, B_p)".into(),
+        fields: fields(&["plant.A", "plant.B"]),
         holds: stab.is_none(),
         blocking: true,
         detail: match stab {
@@ -164,6 +168,7 @@ pub fn check_assumptions(model: &Model) -> Result<AssumptionReport> {
     let det = pbh_failure(&a.transpose(), &c.transpose(), 0.0)?;
     checks.push(Check {
         name: "detectable (A_p, C_p)".into(),
+        fields: fields(&["plant.A", "plant.C"]),
         holds: det.is_none(),
         blocking: true,
         detail: match det {
@@ -186,6 +191,10 @@ pub fn check_assumptions(model: &Model) -> Result<AssumptionReport> {
     })
 }
 
+fn fields(names: &[&str]) -> Vec<String> {
+    names.iter().map(|n| n.to_string()).collect()
+}
+
 fn non_resonance(model: &Model, modes: &ExosystemModes) -> Result<Check> {
     let Plant { a, b, c, .. } = &model.plant;
     let (np, m, p) = (
@@ -197,6 +206,7 @@ fn non_resonance(model: &Model, modes: &ExosystemModes) -> Result<Check> {
     if m < p {
         return Ok(Check {
             name,
+            fields: fields(&["plant.A", "plant.B", "plant.C", "exosystem.S"]),
             holds: false,
             blocking: true,
             detail: format!(
@@ -216,6 +226,7 @@ fn non_resonance(model: &Model, modes: &ExosystemModes) -> Result<Check> {
         if r < np + p {
             return Ok(Check {
                 name,
+                fields: fields(&["plant.A", "plant.B", "plant.C", "exosystem.S"]),
                 holds: false,
                 blocking: true,
                 detail: format!(
@@ -228,6 +239,7 @@ fn non_resonance(model: &Model, modes: &ExosystemModes) -> Result<Check> {
     }
     Ok(Check {
         name,
+        fields: fields(&["plant.A", "plant.B", "plant.C", "exosystem.S"]),
         holds: true,
         blocking: true,
         detail: format!("full row rank n_p + p = {} ({})", np + p, parts.join("; ")),
@@ -246,6 +258,7 @@ fn neutral_stability(modes: &ExosystemModes) -> Check {
     if !unstable.is_empty() {
         return Check {
             name,
+            fields: fields(&["exosystem.S"]),
             holds: false,
             blocking: true,
             detail: format!(
@@ -275,6 +288,7 @@ fn neutral_stability(modes: &ExosystemModes) -> Check {
     if !jordan.is_empty() {
         return Check {
             name,
+            fields: fields(&["exosystem.S"]),
             holds: false,
             blocking: false,
             detail: format!(
@@ -286,6 +300,7 @@ fn neutral_stability(modes: &ExosystemModes) -> Check {
     if !stable.is_empty() {
         return Check {
             name,
+            fields: fields(&["exosystem.S"]),
             holds: false,
             blocking: false,
             detail: format!(
@@ -296,6 +311,7 @@ fn neutral_stability(modes: &ExosystemModes) -> Check {
     }
     Check {
         name,
+        fields: fields(&["exosystem.S"]),
         holds: true,
         blocking: true,
         detail: "all eigenvalues on the imaginary axis and semisimple".into(),
@@ -336,6 +352,7 @@ pub(crate) fn solve_regulator_equations(model: &Model) -> Result<RegulatorEquati
     if residual > 1e-8 * (1.0 + rhs.amax()) {
         return Err(CoreError::Assumption {
             name: "regulator equations".into(),
+            fields: fields(&["plant", "exosystem.S"]),
             detail: format!("no solution (least-squares residual {residual:.2e})"),
         });
     }

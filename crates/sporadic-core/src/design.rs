@@ -17,7 +17,7 @@ use serde::{Deserialize, Serialize};
 
 use crate::assumptions::{exosystem_modes, format_eigenvalue, pbh_failure};
 use crate::error::{CoreError, Result};
-use crate::linalg::{block, block_diag, care, solve_sylvester, spectral_abscissa};
+use crate::linalg::{block, block_diag, care, eigenvalues, solve_sylvester, spectral_abscissa};
 use crate::rates::SamplingRate;
 use crate::scenario::{Dimensions, Model, Plant, Rows, check_closed_loop_size, rows_of};
 
@@ -91,6 +91,8 @@ pub struct Design {
     pub extended_closed_loop: DMatrix<f64>,
     /// −max Re eig 𝔄_c (β; > 0 iff Hurwitz)
     pub extended_closed_loop_decay: f64,
+    /// The eigenvalue of 𝔄_c with the largest real part (re, im ≥ 0).
+    pub extended_closed_loop_rightmost: (f64, f64),
     /// max Re eig 𝔄: every observer of this structure needs λ ≥ γ + 2 · this (docs/math.md §7).
     pub extended_abscissa: f64,
     /// Present when 𝔄_c is Hurwitz (then the Sylvester equation has a unique solution).
@@ -114,16 +116,19 @@ impl Design {
         rate.get() - 2.0 * self.extended_abscissa
     }
 
-    /// The design is usable for synthesis: 𝔄_c Hurwitz.
-    pub fn require_hurwitz(&self) -> Result<()> {
-        if self.extended_closed_loop_decay > 0.0 {
-            Ok(())
-        } else {
-            Err(CoreError::Design(format!(
-                "the extended closed loop 𝔄_c is not Hurwitz (max Re eig = {:.4}); the stabilizer does not stabilize the cascade",
-                -self.extended_closed_loop_decay
-            )))
-        }
+    /// When 𝔄_c is not Hurwitz (a given stabilizer that does not stabilize the cascade): a
+    /// sentence naming its rightmost eigenvalue, for verdicts. Such a design is a result to
+    /// report, not an error.
+    pub fn instability(&self) -> Option<String> {
+        (self.extended_closed_loop_decay <= 0.0).then(|| {
+            format!(
+                "the extended closed loop 𝔄_c is not Hurwitz (rightmost eigenvalue s = {}): the stabilizer does not stabilize the cascade, so no observer makes the loop mean-square stable",
+                format_eigenvalue(
+                    self.extended_closed_loop_rightmost.0,
+                    self.extended_closed_loop_rightmost.1
+                )
+            )
+        })
     }
 
     /// Checks a given observer's shapes now that n is known.
@@ -416,23 +421,31 @@ fn extended(
     let injection = block(&[&[Some(&DMatrix::zeros(np + nzeta, p))], &[Some(g2)]]);
     let h2 = block(&[&[Some(&h1), Some(&DMatrix::zeros(p, nz))]]);
     let extended_closed_loop = &extended + &injection * &h2;
-    let extended_closed_loop_decay = -spectral_abscissa(&extended_closed_loop)?;
+    let extended_closed_loop_rightmost = eigenvalues(&extended_closed_loop)?
+        .into_iter()
+        .map(|(re, im)| (re, im.abs()))
+        .fold(
+            (f64::NEG_INFINITY, 0.0),
+            |a, b| if b.0 > a.0 { b } else { a },
+        );
+    let extended_closed_loop_decay = -extended_closed_loop_rightmost.0;
     let extended_abscissa = spectral_abscissa(&extended)?;
-    let property1 = if extended_closed_loop_decay > 0.0 {
-        // Π S = 𝔄_c Π + [E_cl; −G2 F_p]  ⇔  (−𝔄_c) Π + Π S = [E_cl; −G2 F_p].
-        let rhs = block(&[&[Some(&e_cl)], &[Some(&-(g2 * &plant.f))]]);
-        let pi = solve_sylvester(&-&extended_closed_loop, &model.exosystem, &rhs)?;
-        let x_m = pi.rows(0, np + nzeta).into_owned();
-        let z = pi.rows(np + nzeta, nz).into_owned();
-        Some(Property1 {
-            output_residual: (&h1 * &x_m - &plant.f).amax(),
-            internal_model_residual: (&z * &model.exosystem - g1 * &z).amax(),
-            x_m,
-            z,
-        })
-    } else {
-        None
-    };
+    // Π S = 𝔄_c Π + [E_cl; −G2 F_p]  ⇔  (−𝔄_c) Π + Π S = [E_cl; −G2 F_p]: unique when
+    // σ(𝔄_c) ∩ σ(S) = ∅, which a Hurwitz 𝔄_c guarantees; a given stabilizer that does not
+    // stabilize usually still has it, and its error coordinates are then still defined.
+    let rhs = block(&[&[Some(&e_cl)], &[Some(&-(g2 * &plant.f))]]);
+    let property1 = solve_sylvester(&-&extended_closed_loop, &model.exosystem, &rhs)
+        .ok()
+        .map(|pi| {
+            let x_m = pi.rows(0, np + nzeta).into_owned();
+            let z = pi.rows(np + nzeta, nz).into_owned();
+            Property1 {
+                output_residual: (&h1 * &x_m - &plant.f).amax(),
+                internal_model_residual: (&z * &model.exosystem - g1 * &z).amax(),
+                x_m,
+                z,
+            }
+        });
     Ok(Design {
         dims: model.dims,
         plant: plant.clone(),
@@ -449,6 +462,7 @@ fn extended(
         h2,
         extended_closed_loop,
         extended_closed_loop_decay,
+        extended_closed_loop_rightmost,
         extended_abscissa,
         property1,
     })

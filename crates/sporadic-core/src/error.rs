@@ -18,9 +18,14 @@ pub enum CoreError {
     /// A value is out of its allowed range, not finite, or otherwise unusable.
     #[error("{field}: {message}")]
     Invalid { field: String, message: String },
-    /// A standing assumption of the theory fails (unstabilizable plant, resonance, ...).
-    #[error("assumption failed: {name}: {detail}")]
-    Assumption { name: String, detail: String },
+    /// A standing assumption of the theory fails (unstabilizable plant, resonance, ...); the
+    /// fields are the scenario's matrices it concerns.
+    #[error("assumption failed: {name} [{}]: {detail}", fields.join(", "))]
+    Assumption {
+        name: String,
+        fields: Vec<String>,
+        detail: String,
+    },
     /// The design cannot be completed as asked (placement, a non-Hurwitz 𝔄_c, ...).
     #[error("design: {0}")]
     Design(String),

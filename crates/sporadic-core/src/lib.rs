@@ -46,6 +46,7 @@ pub mod closed_loop;
 pub mod design;
 pub mod engine;
 pub mod error;
+pub mod finite;
 pub mod job;
 pub mod limits;
 pub mod linalg;

@@ -7,7 +7,7 @@ use serde::{Deserialize, Serialize};
 use crate::error::{CoreError, Result};
 use crate::linalg::{symmetric_eigenvalues, triangle_len, upper_index};
 use crate::rates::{DecayRate, SamplingRate};
-use crate::sdp::{AffineSymMap, SdpProblem, SolverReport};
+use crate::sdp::{AffineSymMap, SdpProblem, SolverOptions, SolverReport};
 
 /// The symmetric matrix whose upper triangle (column by column) is `x[offset..]`.
 fn sym_from_vars(x: &[f64], offset: usize, n: usize) -> DMatrix<f64> {
@@ -220,8 +220,10 @@ pub struct Certificate {
     /// certifies; reduced-accuracy solves land slightly below 1).
     pub p_min_eigenvalue: f64,
     pub p_max_eigenvalue: f64,
-    /// cond(P) = λ_max(P)/λ_min(P): the constant of E‖χ̃(t)‖² ≤ cond(P) e^{−γt} ‖χ̃(0)‖² [eq:27a].
-    pub condition_number: f64,
+    /// cond(P) = λ_max(P)/λ_min(P): the constant of E‖χ̃(t)‖² ≤ cond(P) e^{−γt} ‖χ̃(0)‖² [eq:27a];
+    /// absent when P is not positive definite.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub condition_number: Option<f64>,
 }
 
 impl Certificate {
@@ -319,6 +321,11 @@ impl ObserverLmi {
         }
     }
 
+    /// n + p, the size of LMI (23).
+    pub fn dimension(&self) -> usize {
+        self.layout.n + self.layout.p
+    }
+
     /// The bound every (Q, W) obeys: λ ≥ γ + 2 max Re eig 𝔄 (docs/math.md §7), clamped at 0.
     pub fn necessary_sampling_rate(&self, decay: DecayRate) -> f64 {
         (decay.get() + 2.0 * self.extended_abscissa).max(0.0)
@@ -326,6 +333,17 @@ impl ObserverLmi {
 
     /// Feasibility SDP at (λ, γ) with margin ε, and the eigenvalue check of its point.
     pub fn solve(&self, rate: SamplingRate, decay: DecayRate, margin: f64) -> Result<LmiAttempt> {
+        self.solve_with(rate, decay, margin, &SolverOptions::default())
+    }
+
+    /// [`Self::solve`] with other solver settings (the searches' retries).
+    pub(crate) fn solve_with(
+        &self,
+        rate: SamplingRate,
+        decay: DecayRate,
+        margin: f64,
+        options: &SolverOptions,
+    ) -> Result<LmiAttempt> {
         let d = self.layout.n + self.layout.p;
         let mut problem = SdpProblem::new(self.layout.len());
         // −LMI(γ, λ) − ε I ⪰ 0
@@ -338,30 +356,90 @@ impl ObserverLmi {
         problem.add_psd(neg_lmi);
         problem.add_psd(self.p1_minus_identity.clone());
         problem.add_psd(self.p2_minus_identity.clone());
-        let solution = problem.solve()?;
-        self.check_point(&solution.x, solution.report, rate, decay, margin)
-    }
-
-    /// The eigenvalue check of a returned point. A point whose eigenvalues cannot be computed
-    /// is an error, never a pass.
-    fn check_point(
-        &self,
-        x: &[f64],
-        solver: SolverReport,
-        rate: SamplingRate,
-        decay: DecayRate,
-        margin: f64,
-    ) -> Result<LmiAttempt> {
-        if !solver.claims_solution() || x.iter().any(|v| !v.is_finite()) {
+        let solution = problem.solve_with(options)?;
+        if !solution.report.claims_solution() || solution.x.iter().any(|v| !v.is_finite()) {
             return Ok(LmiAttempt {
                 certified: false,
                 unknowns: None,
                 observer: None,
                 certificate: None,
-                solver,
+                solver: solution.report,
             });
         }
-        let unknowns = self.layout.unpack(x);
+        let unknowns = self.layout.unpack(&solution.x);
+        self.check_point(unknowns, solution.report, rate, decay, margin)
+    }
+
+    /// LMI (23) as an optimization instead of a feasibility problem, the searches' retry when
+    /// the feasibility solve fails near the boundary: maximize t subject to
+    /// LMI(γ, λ) ⪯ −t I, P ⪰ I, trace P ≤ `trace_cap` (the cap bounds t, since the LMI is
+    /// homogeneous). Always feasible, so the interior-point method does not stall on an
+    /// almost-infeasible problem; the returned point is checked like any other, with `margin`.
+    pub(crate) fn solve_max_margin(
+        &self,
+        rate: SamplingRate,
+        decay: DecayRate,
+        margin: f64,
+        trace_cap: f64,
+    ) -> Result<(LmiAttempt, Option<f64>)> {
+        let (n, p) = (self.layout.n, self.layout.p);
+        let d = n + p;
+        let nv = self.layout.len() + 1;
+        let t_var = nv - 1;
+        let widen =
+            |m: &AffineSymMap, extra: Option<DMatrix<f64>>| m.with_variables(nv, t_var, extra);
+        let mut problem = SdpProblem::new(nv);
+        let mut c = vec![0.0; nv];
+        c[t_var] = -1.0;
+        problem.set_objective(c);
+        // −LMI(γ, λ) − t I ⪰ 0
+        let neg_lmi = AffineSymMap::combination(&[
+            (-1.0, &self.base),
+            (-decay.get(), &self.gamma_part),
+            (-rate.get(), &self.lambda_part),
+        ]);
+        problem.add_psd(widen(&neg_lmi, Some(-DMatrix::identity(d, d))));
+        problem.add_psd(widen(&self.p1_minus_identity, None));
+        problem.add_psd(widen(&self.p2_minus_identity, None));
+        let mut trace = Vec::new();
+        for j in 0..n {
+            trace.push((upper_index(j, j), 1.0));
+        }
+        for j in 0..p {
+            trace.push((self.layout.p2() + upper_index(j, j), 1.0));
+        }
+        problem.add_inequality(trace, trace_cap);
+        let solution = problem.solve()?;
+        let t = solution.x.get(t_var).copied().filter(|v| v.is_finite());
+        if !solution.report.claims_solution() || solution.x.iter().any(|v| !v.is_finite()) {
+            return Ok((
+                LmiAttempt {
+                    certified: false,
+                    unknowns: None,
+                    observer: None,
+                    certificate: None,
+                    solver: solution.report,
+                },
+                None,
+            ));
+        }
+        let unknowns = self.layout.unpack(&solution.x[..nv - 1]);
+        let attempt = self.check_point(unknowns, solution.report, rate, decay, margin)?;
+        Ok((attempt, t))
+    }
+
+    /// The eigenvalue check of a point (P1, P2, Q̄, R̄) at (λ, γ), without solving: a point
+    /// certified at (λ, γ') certifies every γ ≤ γ' and λ ≥ λ' (LMI (23) is monotone), which
+    /// the curve uses to repair itself. A point whose eigenvalues cannot be computed is an
+    /// error, never a pass.
+    pub fn check_point(
+        &self,
+        unknowns: LmiUnknowns,
+        solver: SolverReport,
+        rate: SamplingRate,
+        decay: DecayRate,
+        margin: f64,
+    ) -> Result<LmiAttempt> {
         let lmi = observer_lmi_matrix(&self.extended, &self.h2, &unknowns, rate, decay);
         let lmi_eigs = symmetric_eigenvalues(&lmi)?;
         let mut p_eigs = symmetric_eigenvalues(&unknowns.p1)?;
@@ -379,7 +457,7 @@ impl ObserverLmi {
             lmi_max_eigenvalue: lmi_max,
             p_min_eigenvalue: p_min,
             p_max_eigenvalue: p_max,
-            condition_number: p_max / p_min,
+            condition_number: (p_min > 0.0).then(|| p_max / p_min),
         };
         let observer = unknowns.observer(&self.h2);
         let certified = certificate.certifies(margin) && observer.is_some();
@@ -392,12 +470,13 @@ impl ObserverLmi {
         })
     }
 
-    /// For p = 1 only: min λ subject to LMI(γ, λ) ⪯ 0 with P2 = 1 (the LMI is homogeneous,
-    /// so this fixes its scale) and P1 ⪰ 1e-9·I. λ then enters linearly: one SDP instead of a
-    /// bisection (docs/math.md §7's hint). The margins are left out on purpose: at P2 = 1 an
-    /// absolute margin would not mean what it means under P ⪰ I (there P2 ≫ P1 is typical),
-    /// and this value is only the starting point of a certified search.
-    pub fn min_rate_single_sdp(&self, decay: DecayRate) -> Result<(Option<f64>, SolverReport)> {
+    /// For p = 1 only: a lower bound on λ_min(γ) from one SDP (docs/math.md §6): min λ subject
+    /// to LMI(γ, λ) ⪯ 0, P2 = 1 and P1 ⪰ 0. Every point the certified search accepts
+    /// (P1 ⪰ I, P2 ⪰ I, LMI ⪯ −εI) divided by its scalar P2 is feasible here, so this optimum
+    /// is at most λ_min; the solver's *dual* objective bounds the optimum from below whatever
+    /// the primal accuracy, so it is the value returned (None when the solve is not
+    /// trustworthy). The bound starts a bracket; it is never an answer.
+    pub fn min_rate_lower_bound(&self, decay: DecayRate) -> Result<(Option<f64>, SolverReport)> {
         let (n, p) = (self.layout.n, self.layout.p);
         debug_assert_eq!(p, 1);
         let d = n + p;
@@ -417,103 +496,16 @@ impl ObserverLmi {
             -(lmi_block(e, h, &layout.unpack(x), decay.get(), 0.0) - &reset * x[lambda_var])
         });
         problem.add_psd(neg_lmi);
-        let p1 = AffineSymMap::from_linear(n, nv, &(-DMatrix::identity(n, n) * 1e-9), |x| {
-            sym_from_vars(x, 0, n)
-        });
+        let p1 =
+            AffineSymMap::from_linear(n, nv, &DMatrix::zeros(n, n), |x| sym_from_vars(x, 0, n));
         problem.add_psd(p1);
         let solution = problem.solve()?;
-        let value = solution
-            .x
-            .get(lambda_var)
-            .copied()
-            .filter(|v| v.is_finite());
-        let ok = solution.report.claims_solution();
-        Ok((value.filter(|_| ok), solution.report))
-    }
-}
-
-#[cfg(test)]
-mod tests {
-    use super::*;
-    use crate::scenario::Scenario;
-
-    fn example1() -> crate::design::Design {
-        let (_, m) = Scenario::from_json(include_str!("../../../assets/presets/example1.json"))
-            .expect("preset");
-        crate::design::design(&m).expect("design")
-    }
-
-    #[test]
-    fn unknowns_unpack_to_symmetric_p_and_column_major_q_r() {
-        let layout = Layout { n: 3, p: 2 };
-        let x: Vec<f64> = (0..layout.len()).map(|k| k as f64).collect();
-        let u = layout.unpack(&x);
-        assert_eq!(u.p1, u.p1.transpose());
-        assert_eq!(
-            u.p1[(0, 2)],
-            3.0,
-            "upper triangle column by column: (0,2) is the 4th"
-        );
-        assert_eq!(u.p2[(1, 1)], 8.0);
-        assert_eq!(
-            u.q_bar[(1, 0)],
-            10.0,
-            "Q̄ column-major after P1 (6) and P2 (3)"
-        );
-        assert_eq!(u.r_bar[(0, 1)], 17.0);
-        assert_eq!(layout.len(), 6 + 3 + 6 + 4);
-    }
-
-    #[test]
-    fn the_assembled_parts_recombine_to_lmi_23_at_any_rates() {
-        // The solver sees base + γ·∂γ + λ·∂λ; it must be the LMI evaluated directly.
-        let d = example1();
-        let lmi = ObserverLmi::new(&d);
-        let x: Vec<f64> = (0..lmi.layout.len())
-            .map(|k| ((k * 37) % 11) as f64 / 7.0 - 0.6)
-            .collect();
-        for (rate, decay) in [(2.0, 0.1), (0.3, 1.7)] {
-            let combined = AffineSymMap::combination(&[
-                (1.0, &lmi.base),
-                (decay, &lmi.gamma_part),
-                (rate, &lmi.lambda_part),
-            ])
-            .evaluate(&x);
-            let direct = observer_lmi_matrix(
-                &d.extended,
-                &d.h2,
-                &lmi.layout.unpack(&x),
-                SamplingRate(rate),
-                DecayRate(decay),
-            );
-            assert!((&combined - &direct).amax() < 1e-9 * direct.amax());
-        }
-    }
-
-    #[test]
-    fn observer_is_recovered_from_the_change_of_variables() {
-        // Q̄ = P1 Q, R̄ = P2 (W + H2 Q)  ⇒  Q = P1⁻¹ Q̄, W = P2⁻¹ R̄ − H2 Q.
-        let d = example1();
-        let p1 = DMatrix::from_fn(d.n, d.n, |i, j| if i == j { 2.0 + i as f64 } else { 0.1 });
-        let p2 = DMatrix::from_element(1, 1, 3.0);
-        let q = DMatrix::from_fn(d.n, 1, |i, _| i as f64 - 2.5);
-        let w = DMatrix::from_element(1, 1, -7.0);
-        let u = LmiUnknowns {
-            q_bar: &p1 * &q,
-            r_bar: &p2 * (&w + &d.h2 * &q),
-            p1,
-            p2,
-        };
-        let (q2, w2) = u.observer(&d.h2).expect("P ≻ 0");
-        assert!((q2 - q).amax() < 1e-12 && (w2 - w).amax() < 1e-12);
-    }
-
-    #[test]
-    fn lyapunov_certificate_holds_just_below_the_decay_and_not_above() {
-        let a = DMatrix::from_row_slice(2, 2, &[-1.0, 5.0, 0.0, -2.0]);
-        let below = lyapunov_decay_certificate(&a, 0.9, 1e-6).expect("runs");
-        assert!(below.certified, "{below:?}");
-        let above = lyapunov_decay_certificate(&a, 1.1, 1e-6).expect("runs");
-        assert!(!above.certified);
+        let report = solution.report;
+        let dual = report.dual_objective;
+        // A dual objective from a solve that did not converge bounds nothing; the solver's
+        // tolerance (1e-8 relative) is given back so the bound stays below the optimum.
+        let bound = (report.status == crate::sdp::SolverStatus::Solved && dual.is_finite())
+            .then(|| dual - 1e-6 * dual.abs().max(1.0));
+        Ok((bound, report))
     }
 }

@@ -130,6 +130,21 @@ impl AffineSymMap {
         }
     }
 
+    /// The same map over `n_vars` variables (the old ones first), plus `extra` times the
+    /// variable `var` when given: how a problem gains a variable such as a margin t.
+    pub fn with_variables(&self, n_vars: usize, var: usize, extra: Option<DMatrix<f64>>) -> Self {
+        let mut columns = self.columns.clone();
+        columns.resize(n_vars, Vec::new());
+        if let Some(m) = extra {
+            columns[var] = sparse(&svec(&m));
+        }
+        Self {
+            dim: self.dim,
+            constant: self.constant.clone(),
+            columns,
+        }
+    }
+
     /// G(x) as a dense symmetric matrix.
     pub fn evaluate(&self, x: &[f64]) -> DMatrix<f64> {
         let mut s = self.constant.clone();
@@ -189,12 +204,13 @@ struct LinearRow {
     rhs: f64,
 }
 
-/// min cᵀx subject to equalities `aᵀx = r` and PSD blocks `G(x) ⪰ 0`.
+/// min cᵀx subject to equalities `aᵀx = r`, inequalities `aᵀx ≤ r`, and PSD blocks `G(x) ⪰ 0`.
 #[derive(Clone, Debug, Default)]
 pub struct SdpProblem {
     n_vars: usize,
     objective: Vec<f64>,
     equalities: Vec<LinearRow>,
+    inequalities: Vec<LinearRow>,
     blocks: Vec<AffineSymMap>,
 }
 
@@ -263,9 +279,14 @@ pub struct SolverReport {
     /// clarabel's termination status.
     pub status: SolverStatus,
     pub iterations: u32,
-    pub primal_residual: f64,
-    pub dual_residual: f64,
-    pub objective: f64,
+    /// Residuals and objective at the returned point; absent when clarabel has none (NaN,
+    /// e.g. after a certificate of infeasibility).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub primal_residual: Option<f64>,
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub dual_residual: Option<f64>,
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub objective: Option<f64>,
     /// The dual objective: a lower bound on a minimization's optimum when the dual is
     /// (nearly) feasible. Not serialized: only the searches use it.
     #[serde(skip)]
@@ -293,6 +314,10 @@ pub struct SdpSolution {
     pub report: SolverReport,
 }
 
+fn finite(v: f64) -> Option<f64> {
+    v.is_finite().then_some(v)
+}
+
 impl SdpProblem {
     pub fn new(n_vars: usize) -> Self {
         Self {
@@ -316,6 +341,11 @@ impl SdpProblem {
         self.equalities.push(LinearRow { coeffs, rhs });
     }
 
+    /// aᵀx ≤ rhs.
+    pub fn add_inequality(&mut self, coeffs: Vec<(usize, f64)>, rhs: f64) {
+        self.inequalities.push(LinearRow { coeffs, rhs });
+    }
+
     /// G(x) ⪰ 0.
     pub fn add_psd(&mut self, block: AffineSymMap) {
         debug_assert_eq!(block.n_vars(), self.n_vars);
@@ -330,7 +360,7 @@ impl SdpProblem {
     /// Solves with the given solver options.
     pub(crate) fn solve_with(&self, options: &SolverOptions) -> Result<SdpSolution, CoreError> {
         let n = self.n_vars;
-        // Rows in cone order: zero cone, then one PSD triangle per block.
+        // Rows in cone order: zero cone, nonnegative cone, then one PSD triangle per block.
         let mut cols: Vec<Vec<(usize, f64)>> = vec![Vec::new(); n];
         let mut b = Vec::new();
         let mut cones = Vec::new();
@@ -347,6 +377,10 @@ impl SdpProblem {
         if !self.equalities.is_empty() {
             push_rows(&self.equalities, &mut b, &mut cols);
             cones.push(SupportedConeT::ZeroConeT(self.equalities.len()));
+        }
+        if !self.inequalities.is_empty() {
+            push_rows(&self.inequalities, &mut b, &mut cols);
+            cones.push(SupportedConeT::NonnegativeConeT(self.inequalities.len()));
         }
         for block in &self.blocks {
             let offset = b.len();
@@ -403,9 +437,9 @@ impl SdpProblem {
             solver_version: SOLVER_VERSION.to_string(),
             status: sol.status.into(),
             iterations: sol.iterations,
-            primal_residual: sol.r_prim,
-            dual_residual: sol.r_dual,
-            objective: sol.obj_val,
+            primal_residual: finite(sol.r_prim),
+            dual_residual: finite(sol.r_dual),
+            objective: finite(sol.obj_val),
             dual_objective: sol.obj_val_dual,
             solve_time: sol.solve_time,
         };

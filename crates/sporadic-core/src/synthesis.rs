@@ -48,6 +48,9 @@ pub struct SynthesisReport {
     pub mean_square_stable: Option<bool>,
     /// The exact rate confirms the certificate: ms_decay_rate ≥ γ.
     pub verified: bool,
+    /// −max Re eig 𝔄_c: when ≤ 0 (a given stabilizer that does not stabilize), χ̃ may decay
+    /// but the full loop does not (full_loop_ms_decay_rate < 0).
+    pub extended_closed_loop_decay: f64,
     pub solver: SolverReport,
 }
 
@@ -86,6 +89,7 @@ fn report(
         full_loop_mean_decay_rate: exact.map(|e| e.full_loop_mean_decay_rate),
         mean_square_stable: exact.map(|e| e.mean_square_stable),
         verified,
+        extended_closed_loop_decay: design.extended_closed_loop_decay,
         solver: attempt.solver,
     };
     let observer = if feasible { attempt.observer } else { None };
@@ -109,27 +113,130 @@ pub fn synthesize_observer(
     decay: DecayRate,
     margin: f64,
 ) -> Result<(SynthesisReport, Option<Observer>)> {
-    design.require_hurwitz()?;
     let lmi = ObserverLmi::new(design);
     let attempt = lmi.solve(rate, decay, margin)?;
     report(design, attempt, rate, decay, margin)
 }
 
-/// One step of a bisection, for the record.
+/// What one probe of a search established about LMI (23) at a point (λ, γ).
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum Verdict {
+    /// The returned point passes the eigenvalue check.
+    Certified,
+    /// The solver answered (a point that fails the check, or a certificate of
+    /// infeasibility): this solver, at this margin, does not certify the point.
+    NotCertified,
+    /// The solver failed (numerical error, no progress, iteration limit) on every retry:
+    /// nothing is known here, and the bracket does not move.
+    Unknown,
+}
+
+impl Verdict {
+    fn of(a: &LmiAttempt) -> Self {
+        if a.certified {
+            Verdict::Certified
+        } else if a.solver.claims_solution() || a.solver.claims_infeasible() {
+            Verdict::NotCertified
+        } else {
+            Verdict::Unknown
+        }
+    }
+}
+
+/// One step of a search, for the record.
 #[derive(Clone, Debug, Serialize, Deserialize, PartialEq)]
 pub struct BisectionStep {
     pub sampling_rate: f64,
     pub decay_rate: f64,
     pub certified: bool,
+    pub verdict: Verdict,
+    /// The status of the last solve of this step (after retries).
     pub solver_status: SolverStatus,
+    /// Solves beyond the first (the bounded formulation, other solver settings).
+    pub retries: usize,
 }
 
-fn step_of(rate: SamplingRate, decay: DecayRate, a: &LmiAttempt) -> BisectionStep {
-    BisectionStep {
-        sampling_rate: rate.get(),
-        decay_rate: decay.get(),
-        certified: a.certified,
-        solver_status: a.solver.status,
+/// Probes LMI (23) for a search at the requested margin: each probe retries a failed solve
+/// (another formulation, other solver settings) and records the step.
+struct Prober<'a> {
+    lmi: &'a ObserverLmi,
+    margin: f64,
+    cancel: &'a CancelToken,
+    steps: Vec<BisectionStep>,
+}
+
+/// A probe: the verdict, the attempt, and the margin it was checked with.
+struct Probe {
+    verdict: Verdict,
+    attempt: LmiAttempt,
+    margin: f64,
+}
+
+impl<'a> Prober<'a> {
+    fn new(lmi: &'a ObserverLmi, margin: f64, cancel: &'a CancelToken) -> Self {
+        Self {
+            lmi,
+            margin,
+            cancel,
+            steps: Vec::new(),
+        }
+    }
+
+    fn probe(&mut self, rate: SamplingRate, decay: DecayRate) -> Result<Probe> {
+        self.cancel.check()?;
+        let mut retries = 0;
+        let mut probe = self.feasibility(rate, decay, &Default::default(), self.margin)?;
+        // The retries of a failed solve. Near the boundary the feasibility SDP often stalls
+        // (no progress): the same LMI as a bounded optimization (largest margin under a
+        // trace cap) is always feasible and rarely does, but its cap can cut off designs
+        // with a huge P, so it may certify and never refutes. Then other solver settings
+        // (clarabel's equilibration off, more iterations), whose answer counts either way.
+        if probe.verdict == Verdict::Unknown {
+            retries += 1;
+            let cap = 1e7 * (self.lmi.dimension() as f64);
+            let (attempt, _) = self.lmi.solve_max_margin(rate, decay, self.margin, cap)?;
+            if attempt.certified {
+                probe = Probe {
+                    verdict: Verdict::Certified,
+                    attempt,
+                    margin: self.margin,
+                };
+            }
+        }
+        if probe.verdict == Verdict::Unknown {
+            retries += 1;
+            let options = crate::sdp::SolverOptions {
+                equilibrate: false,
+                max_iter: 400,
+                ..Default::default()
+            };
+            probe = self.feasibility(rate, decay, &options, self.margin)?;
+        }
+        self.steps.push(BisectionStep {
+            sampling_rate: rate.get(),
+            decay_rate: decay.get(),
+            certified: probe.verdict == Verdict::Certified,
+            verdict: probe.verdict,
+            solver_status: probe.attempt.solver.status,
+            retries,
+        });
+        Ok(probe)
+    }
+
+    fn feasibility(
+        &self,
+        rate: SamplingRate,
+        decay: DecayRate,
+        options: &crate::sdp::SolverOptions,
+        margin: f64,
+    ) -> Result<Probe> {
+        let attempt = self.lmi.solve_with(rate, decay, margin, options)?;
+        Ok(Probe {
+            verdict: Verdict::of(&attempt),
+            attempt,
+            margin,
+        })
     }
 }
 
@@ -140,13 +247,21 @@ pub struct MaxDecayReport {
     pub design: SynthesisReport,
     /// Largest certified γ (None when no γ > 0 certifies).
     pub decay_rate_max: Option<f64>,
+    /// [largest γ certified, smallest γ above it found not certified (or the necessary
+    /// bound)]: where γ_max lies, as far as this solver can tell.
+    pub decay_rate_bracket: Option<[f64; 2]>,
     /// γ < λ − 2 max Re eig 𝔄 for every observer: the bisection's upper end.
     pub necessary_decay_rate: f64,
     pub steps: Vec<BisectionStep>,
 }
 
-/// γ_max(λ) by bisection on γ ∈ (0, λ − 2 max Re eig 𝔄): feasibility is monotone in γ, and a
-/// step is accepted only when the returned point certifies the LMI.
+/// The next point to probe in a bracket [lo, hi] when the middle gave no verdict: the
+/// fractions tried in turn.
+const PROBE_FRACTIONS: [f64; 3] = [0.5, 0.75, 0.25];
+
+/// γ_max(λ) by bisection on γ ∈ (0, λ − 2 max Re eig 𝔄): feasibility is monotone in γ; a
+/// step moves the bracket only with a verdict (certified: up; not certified: down), never
+/// when the solver failed.
 pub fn max_decay(
     design: &Design,
     rate: SamplingRate,
@@ -154,59 +269,79 @@ pub fn max_decay(
     cancel: &CancelToken,
     progress: &mut dyn FnMut(Progress),
 ) -> Result<MaxDecayReport> {
-    design.require_hurwitz()?;
     let lmi = ObserverLmi::new(design);
     let upper = design.best_possible_ms_decay_rate(rate);
-    let mut steps = Vec::new();
     let tol = BISECTION_TOLERANCE;
-    let mut best: Option<(f64, LmiAttempt)> = None;
-    let mut last: Option<(f64, LmiAttempt)> = None;
+    let mut prober = Prober::new(&lmi, margin, cancel);
+    let mut best: Option<(f64, Probe)> = None;
+    let mut last: Option<(f64, Probe)> = None;
+    let mut hi = upper;
     if upper > 0.0 {
-        let (mut lo, mut hi) = (0.0, upper);
-        // Smallest γ worth trying: if even this fails, no γ > 0 certifies (up to tol).
-        let floor = upper * tol;
-        let total = ((1.0 / tol).log2().ceil() as usize).max(1) + 1;
-        let mut gamma = floor;
-        for k in 0..=60 {
-            cancel.check()?;
-            progress(Progress::new(
-                (k as f64 / total as f64).min(0.99),
-                format!("γ = {gamma:.5}"),
-            ));
-            let attempt = lmi.solve(rate, DecayRate(gamma), margin)?;
-            steps.push(step_of(rate, DecayRate(gamma), &attempt));
-            if attempt.certified {
-                lo = gamma;
-                best = Some((gamma, attempt));
-            } else {
-                hi = gamma;
-                last = Some((gamma, attempt));
-                if best.is_none() && gamma <= floor {
+        // First a certified γ: the smallest worth trying, then larger ones if the solver
+        // fails there (a failure is no evidence that nothing certifies).
+        for gamma in [upper * tol, upper * 0.01, upper * 0.1, upper * 0.5] {
+            let probe = prober.probe(rate, DecayRate(gamma))?;
+            match probe.verdict {
+                Verdict::Certified => {
+                    best = Some((gamma, probe));
                     break;
                 }
+                Verdict::NotCertified => {
+                    hi = gamma;
+                    last = Some((gamma, probe));
+                    break;
+                }
+                Verdict::Unknown => last = Some((gamma, probe)),
             }
+        }
+        let total = ((1.0 / tol).log2().ceil() as usize).max(1) + 1;
+        'bisect: for k in 0..=60 {
+            let Some((lo, _)) = &best else { break };
+            let lo = *lo;
             if hi - lo <= tol * hi {
                 break;
             }
-            gamma = 0.5 * (lo + hi);
+            progress(Progress::new(
+                (k as f64 / total as f64).min(0.99),
+                format!("γ ∈ [{lo:.5}, {hi:.5}]"),
+            ));
+            for f in PROBE_FRACTIONS {
+                let gamma = lo + f * (hi - lo);
+                let probe = prober.probe(rate, DecayRate(gamma))?;
+                match probe.verdict {
+                    Verdict::Certified => {
+                        best = Some((gamma, probe));
+                        continue 'bisect;
+                    }
+                    Verdict::NotCertified => {
+                        hi = gamma;
+                        last = Some((gamma, probe));
+                        continue 'bisect;
+                    }
+                    Verdict::Unknown => {}
+                }
+            }
+            break; // no verdict anywhere in the bracket: it is reported as it stands
         }
     }
     progress(Progress::new(1.0, "done"));
     let decay_rate_max = best.as_ref().map(|(g, _)| *g);
-    let (gamma, attempt) = match (best, last) {
+    let decay_rate_bracket = decay_rate_max.map(|g| [g, hi]);
+    let (gamma, probe) = match (best, last) {
         (Some(b), _) => b,
         (None, Some(l)) => l,
         (None, None) => {
             // λ ≤ 2 max Re eig 𝔄: no γ > 0 is possible; solve once at a tiny γ for the record.
             let g = 1e-6;
-            (g, lmi.solve(rate, DecayRate(g), margin)?)
+            (g, prober.probe(rate, DecayRate(g))?)
         }
     };
     Ok(MaxDecayReport {
-        design: report(design, attempt, rate, DecayRate(gamma), margin)?.0,
+        design: report(design, probe.attempt, rate, DecayRate(gamma), probe.margin)?.0,
         decay_rate_max,
+        decay_rate_bracket,
         necessary_decay_rate: upper,
-        steps,
+        steps: prober.steps,
     })
 }
 
@@ -215,21 +350,28 @@ pub fn max_decay(
 pub struct MinRateReport {
     #[serde(flatten)]
     pub design: SynthesisReport,
-    /// Smallest certified λ (None when none up to the search cap certifies).
+    /// Smallest λ certified by the search (None when none up to the search cap certifies).
     pub sampling_rate_min: Option<f64>,
+    /// [largest λ below it found not certified (or the proven lower bound), smallest
+    /// certified]: where the LMI's λ_min lies, as far as this solver can tell.
+    pub sampling_rate_bracket: Option<[f64; 2]>,
+    /// A proven lower bound on the LMI's λ_min: the necessary bound, or for p = 1 the dual
+    /// objective of the single SDP when it is larger.
+    pub sampling_rate_lower_bound: f64,
     /// γ + 2 max Re eig 𝔄: no observer of this structure does with less (docs/math.md §7).
     pub necessary_sampling_rate: f64,
     pub method: MinRateMethod,
     pub steps: Vec<BisectionStep>,
 }
 
-/// How λ_min was found.
+/// How the search for λ_min was started.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
 pub enum MinRateMethod {
-    /// p = 1: the single SDP of docs/math.md §7's hint, then a certified search around it.
-    #[serde(rename = "single SDP (p = 1) with certified back-off")]
+    /// p = 1: the single SDP of docs/math.md §6 gives a lower bound (its dual objective) and
+    /// a first candidate; a certified bisection decides.
+    #[serde(rename = "single SDP bound (p = 1), certified bisection")]
     SingleSdp,
-    /// A bisection on λ with certified steps.
+    /// A certified bisection from the necessary bound.
     #[serde(rename = "bisection")]
     Bisection,
 }
@@ -237,7 +379,7 @@ pub enum MinRateMethod {
 impl std::fmt::Display for MinRateMethod {
     fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
         f.write_str(match self {
-            MinRateMethod::SingleSdp => "single SDP (p = 1) with certified back-off",
+            MinRateMethod::SingleSdp => "single SDP bound (p = 1), certified bisection",
             MinRateMethod::Bisection => "bisection",
         })
     }
@@ -246,10 +388,11 @@ impl std::fmt::Display for MinRateMethod {
 /// Largest λ tried before declaring γ out of reach.
 const MAX_SAMPLING_RATE: f64 = 1e6;
 
-/// λ_min(γ) for a prepared LMI: for p = 1 one SDP gives the optimal λ*, then the smallest
-/// certified λ above it is found by backing off geometrically (the optimum itself sits on the
-/// boundary, where the returned points do not certify); for p > 1, or when that fails, a
-/// bisection on λ ∈ (γ + 2 max Re eig 𝔄, ∞) with certified steps.
+/// λ_min(γ) for a prepared LMI by a certified bisection on λ: feasibility is monotone in λ;
+/// a step moves the bracket only with a verdict. The bracket starts at a proven lower bound
+/// (γ + 2 max Re eig 𝔄, or for p = 1 the single SDP's dual objective) and at a certified λ
+/// found above it. Once the bracket is tight, 0.99·λ_min is probed: if it certifies (the
+/// certificate flips near the boundary), the search goes on below it.
 pub(crate) fn min_rate_with(
     lmi: &ObserverLmi,
     design: &Design,
@@ -257,90 +400,151 @@ pub(crate) fn min_rate_with(
     margin: f64,
     cancel: &CancelToken,
 ) -> Result<MinRateReport> {
+    Ok(min_rate_search(lmi, design, decay, margin, cancel)?.0)
+}
+
+/// [`min_rate_with`], with the certified point (P1, P2, Q̄, R̄) at λ_min when there is one.
+fn min_rate_search(
+    lmi: &ObserverLmi,
+    design: &Design,
+    decay: DecayRate,
+    margin: f64,
+    cancel: &CancelToken,
+) -> Result<(MinRateReport, Option<crate::lmi::LmiUnknowns>)> {
     let tol = BISECTION_TOLERANCE;
     let necessary = lmi.necessary_sampling_rate(decay);
-    let mut steps = Vec::new();
-    let attempt_at = |rate: f64, steps: &mut Vec<BisectionStep>| -> Result<LmiAttempt> {
-        cancel.check()?;
-        let a = lmi.solve(SamplingRate(rate), decay, margin)?;
-        steps.push(step_of(SamplingRate(rate), decay, &a));
-        Ok(a)
-    };
-    // Bracket [lo, hi]: lo known (or assumed) not to certify, hi certified.
-    let mut lo = necessary;
-    let mut best: Option<(f64, LmiAttempt)> = None;
+    let mut prober = Prober::new(lmi, margin, cancel);
     let mut method = MinRateMethod::Bisection;
-    let single = if design.dims.outputs == 1 {
-        lmi.min_rate_single_sdp(decay)?.0
-    } else {
-        None
+    // The single SDP's bound holds in exact arithmetic; the solver's dual objective is only
+    // as good as its dual feasibility, so a certified point below it withdraws it (below).
+    let mut proven = necessary;
+    let mut candidate = None;
+    if design.dims.outputs == 1 {
+        let (bound, report) = lmi.min_rate_lower_bound(decay)?;
+        if let Some(star) = report
+            .objective
+            .filter(|v| *v > 0.0 && report.claims_solution())
+        {
+            method = MinRateMethod::SingleSdp;
+            candidate = Some(star);
+        }
+        if let Some(b) = bound {
+            proven = proven.max(b);
+        }
+    }
+    // lo: the largest λ known not to certify (a proven bound or a probe); hi: certified.
+    let mut lo = proven;
+    let mut best: Option<(f64, Probe)> = None;
+    let consider = |rate: f64, probe: Probe, lo: &mut f64, best: &mut Option<(f64, Probe)>| {
+        match probe.verdict {
+            Verdict::Certified if best.as_ref().is_none_or(|(b, _)| rate < *b) => {
+                *best = Some((rate, probe))
+            }
+            Verdict::NotCertified if best.as_ref().is_none_or(|(b, _)| rate < *b) => {
+                *lo = lo.max(rate)
+            }
+            _ => {}
+        }
     };
-    if let Some(star) = single
-        && star.is_finite()
-        && star > 0.0
-    {
-        // The optimum sits on the boundary, where points do not certify: back off.
+    // A certified λ: just above the single SDP's optimum, then geometrically upward.
+    if let Some(star) = candidate {
         let mut delta = tol;
-        for _ in 0..8 {
+        for _ in 0..4 {
             let rate = star * (1.0 + delta) + 1e-9;
-            let attempt = attempt_at(rate, &mut steps)?;
-            if attempt.certified {
-                best = Some((rate, attempt));
+            let probe = prober.probe(SamplingRate(rate), decay)?;
+            let done = probe.verdict == Verdict::Certified;
+            consider(rate, probe, &mut lo, &mut best);
+            if done {
                 break;
             }
-            lo = lo.max(rate);
-            delta *= 4.0;
-        }
-        // λ* is the optimum of a relaxation (no margins, P2 = 1 only fixes the scale), so the
-        // certified λ_min is not below it: λ* brackets from below.
-        if best.is_some() {
-            lo = lo.max(star);
-            method = MinRateMethod::SingleSdp;
+            delta *= 8.0;
         }
     }
     if best.is_none() {
         let mut hi = (2.0 * lo).max(lo + 1.0);
         while hi <= MAX_SAMPLING_RATE {
-            let attempt = attempt_at(hi, &mut steps)?;
-            if attempt.certified {
-                best = Some((hi, attempt));
+            let probe = prober.probe(SamplingRate(hi), decay)?;
+            let done = probe.verdict == Verdict::Certified;
+            consider(hi, probe, &mut lo, &mut best);
+            if done {
                 break;
             }
-            lo = hi;
             hi *= 2.0;
         }
     }
-    // Bisection between the last failure (or the necessary bound) and the best success.
-    if let Some((mut hi, mut attempt_hi)) = best.take() {
+    // The bisection, then the check just below the answer.
+    for _round in 0..8 {
+        let Some(mut hi) = best.as_ref().map(|(r, _)| *r) else {
+            break;
+        };
         // Relative to hi, but not below tol·γ: with lo = 0 (a bound γ + 2 max Re eig 𝔄 ≤ 0)
         // a purely relative test would halve hi until it underflows.
-        while hi - lo > tol * hi.max(decay.get()) {
-            let mid = 0.5 * (lo + hi);
-            let attempt = attempt_at(mid, &mut steps)?;
-            if attempt.certified {
-                hi = mid;
-                attempt_hi = attempt;
-            } else {
-                lo = mid;
+        'bisect: while hi - lo > tol * hi.max(decay.get()) {
+            for f in PROBE_FRACTIONS {
+                let rate = lo + f * (hi - lo);
+                let probe = prober.probe(SamplingRate(rate), decay)?;
+                let verdict = probe.verdict;
+                consider(rate, probe, &mut lo, &mut best);
+                if verdict != Verdict::Unknown {
+                    hi = best.as_ref().map_or(hi, |(r, _)| *r);
+                    continue 'bisect;
+                }
             }
+            break; // no verdict anywhere in the bracket: it is reported as it stands
         }
-        best = Some((hi, attempt_hi));
+        let below = 0.99 * hi;
+        if below <= necessary {
+            break;
+        }
+        let probe = prober.probe(SamplingRate(below), decay)?;
+        if probe.verdict != Verdict::Certified {
+            consider(below, probe, &mut lo, &mut best);
+            break;
+        }
+        // Certified 1 % below: the bracket's lower end was a flip (or the single SDP's bound
+        // was too optimistic); search below it from what is still known.
+        if below < proven {
+            proven = necessary;
+        }
+        lo = prober
+            .steps
+            .iter()
+            .filter(|s| s.verdict == Verdict::NotCertified && s.sampling_rate < below)
+            .map(|s| s.sampling_rate)
+            .fold(proven, f64::max);
+        consider(below, probe, &mut lo, &mut best);
     }
     let sampling_rate_min = best.as_ref().map(|(r, _)| *r);
-    let (rate, attempt) = match best {
+    let sampling_rate_bracket = sampling_rate_min.map(|r| [lo.min(r), r]);
+    let (rate, probe) = match best {
         Some(b) => b,
         None => {
             let r = MAX_SAMPLING_RATE;
-            (r, lmi.solve(SamplingRate(r), decay, margin)?)
+            (r, prober.probe(SamplingRate(r), decay)?)
         }
     };
-    Ok(MinRateReport {
-        design: report(design, attempt, SamplingRate(rate), decay, margin)?.0,
+    let unknowns = if probe.attempt.certified {
+        probe.attempt.unknowns.clone()
+    } else {
+        None
+    };
+    let r = MinRateReport {
+        design: report(
+            design,
+            probe.attempt,
+            SamplingRate(rate),
+            decay,
+            probe.margin,
+        )?
+        .0,
         sampling_rate_min,
+        sampling_rate_bracket,
+        sampling_rate_lower_bound: proven,
         necessary_sampling_rate: necessary,
         method,
-        steps,
-    })
+        steps: prober.steps,
+    };
+    Ok((r, unknowns))
 }
 
 /// λ_min(γ) for a design.
@@ -350,7 +554,6 @@ pub fn min_rate(
     margin: f64,
     cancel: &CancelToken,
 ) -> Result<MinRateReport> {
-    design.require_hurwitz()?;
     let lmi = ObserverLmi::new(design);
     min_rate_with(&lmi, design, decay, margin, cancel)
 }
@@ -365,6 +568,11 @@ pub struct CurvePoint {
     pub ms_decay_rate: Option<f64>,
     /// γ + 2 max Re eig 𝔄: holds for every design (docs/math.md §7).
     pub necessary_sampling_rate: f64,
+    /// Where the point's own search placed λ_min ([not certified, certified]).
+    pub sampling_rate_bracket: Option<[f64; 2]>,
+    /// The index of the larger γ whose certified design also certifies this γ at a lower λ
+    /// (LMI (23) is monotone in γ), when the curve was repaired with it.
+    pub repaired_from: Option<usize>,
     pub solves: usize,
 }
 
@@ -399,8 +607,17 @@ impl DecayGrid {
     }
 }
 
-/// The λ(γ) curve on a uniform γ grid (ends included), points computed in parallel on
-/// `threads` threads from one assembled LMI.
+/// One point's search, kept for the repair.
+struct PointSearch {
+    point: CurvePoint,
+    unknowns: Option<crate::lmi::LmiUnknowns>,
+    margin: f64,
+}
+
+/// The λ(γ) curve on a uniform γ grid (ends included): each point is searched on its own (in
+/// parallel on `threads` threads, results independent of the count), then the curve is
+/// repaired deterministically. A design certified at (λ_j, γ_j) certifies every γ_i ≤ γ_j at
+/// λ_j (the same point, rechecked by eigenvalues), so λ_min(γ_i) ≤ min over j ≥ i of λ_j.
 pub fn curve(
     design: &Design,
     grid: DecayGrid,
@@ -409,7 +626,6 @@ pub fn curve(
     cancel: &CancelToken,
     progress: &mut dyn FnMut(Progress),
 ) -> Result<CurveReport> {
-    design.require_hurwitz()?;
     let lmi = ObserverLmi::new(design);
     let points = grid.points;
     let grid = grid.values();
@@ -419,18 +635,28 @@ pub fn curve(
         threads,
         |k| {
             cancel.check()?;
-            let r = min_rate_with(&lmi, design, DecayRate(grid[k]), margin, cancel)?;
-            Ok(CurvePoint {
-                decay_rate: grid[k],
-                sampling_rate_min: r.sampling_rate_min,
-                ms_decay_rate: r.design.ms_decay_rate,
-                necessary_sampling_rate: r.necessary_sampling_rate,
-                solves: r.steps.len() + usize::from(r.method == MinRateMethod::SingleSdp),
+            let (r, unknowns) = min_rate_search(&lmi, design, DecayRate(grid[k]), margin, cancel)?;
+            let solves = r.steps.iter().map(|s| 1 + s.retries).sum::<usize>()
+                + usize::from(r.method == MinRateMethod::SingleSdp);
+            let feasible = r.design.feasible;
+            Ok(PointSearch {
+                point: CurvePoint {
+                    decay_rate: grid[k],
+                    sampling_rate_min: r.sampling_rate_min,
+                    ms_decay_rate: r.design.ms_decay_rate,
+                    necessary_sampling_rate: r.necessary_sampling_rate,
+                    sampling_rate_bracket: r.sampling_rate_bracket,
+                    repaired_from: None,
+                    solves,
+                },
+                unknowns,
+                margin: if feasible { r.design.margin } else { margin },
             })
         },
-        &mut |_, r: &Result<CurvePoint>| {
+        &mut |_, r: &Result<PointSearch>| {
             done += 1;
-            if let Ok(p) = r {
+            if let Ok(s) = r {
+                let p = &s.point;
                 progress(Progress::new(
                     done as f64 / points as f64,
                     format!(
@@ -443,12 +669,73 @@ pub fn curve(
             }
         },
     );
-    let points = results.into_iter().collect::<Result<Vec<_>>>()?;
+    let mut searches = results.into_iter().collect::<Result<Vec<_>>>()?;
+    repair(&lmi, design, &mut searches)?;
     Ok(CurveReport {
-        points,
+        points: searches.into_iter().map(|s| s.point).collect(),
         margin,
         normalization: NORMALIZATION.to_string(),
     })
+}
+
+/// λ_min(γ_i) ≤ min over j ≥ i of the certified λ_j: from the largest γ down, a point whose
+/// λ exceeds a later point's takes that point's design when it certifies γ_i there.
+fn repair(lmi: &ObserverLmi, design: &Design, searches: &mut [PointSearch]) -> Result<()> {
+    let mut best: Option<usize> = None;
+    for i in (0..searches.len()).rev() {
+        let own = searches[i].point.sampling_rate_min;
+        if let Some(j) = best {
+            let (lj, uj, mj) = (
+                searches[j].point.sampling_rate_min,
+                searches[j].unknowns.clone(),
+                searches[j].margin,
+            );
+            if let (Some(lj), Some(u)) = (lj, uj)
+                && own.is_none_or(|li| lj < li)
+            {
+                let gamma = DecayRate(searches[i].point.decay_rate);
+                let rechecked = lmi.check_point(u, dummy_report(), SamplingRate(lj), gamma, mj)?;
+                if rechecked.certified {
+                    let exact = match &rechecked.observer {
+                        Some((q, w)) => Some(exact_rates(design, q, w, SamplingRate(lj))?),
+                        None => None,
+                    };
+                    let origin = searches[j].point.repaired_from.unwrap_or(j);
+                    let p = &mut searches[i].point;
+                    p.sampling_rate_min = Some(lj);
+                    p.ms_decay_rate = exact.map(|e| e.ms_decay_rate);
+                    p.repaired_from = Some(origin);
+                    searches[i].unknowns = rechecked.unknowns;
+                    searches[i].margin = mj;
+                }
+            }
+        }
+        let lam = searches[i].point.sampling_rate_min;
+        if lam.is_some()
+            && best.is_none_or(|b| {
+                lam < searches[b].point.sampling_rate_min
+                    || searches[b].point.sampling_rate_min.is_none()
+            })
+        {
+            best = Some(i);
+        }
+    }
+    Ok(())
+}
+
+/// The report attached to a recheck that solved nothing.
+fn dummy_report() -> SolverReport {
+    SolverReport {
+        solver: crate::sdp::SOLVER_NAME.into(),
+        solver_version: crate::sdp::SOLVER_VERSION.into(),
+        status: SolverStatus::Solved,
+        iterations: 0,
+        primal_residual: None,
+        dual_residual: None,
+        objective: None,
+        dual_objective: 0.0,
+        solve_time: 0.0,
+    }
 }
 
 #[cfg(test)]

@@ -311,6 +311,8 @@ fn certificate_is_the_eigenvalue_check_of_lmi_23_rebuilt_from_p_q_w() {
         let (lo, hi) = (p_eigs[0], *p_eigs.last().expect("n + p"));
         assert!((lo - c.p_min_eigenvalue).abs() <= 1e-9 * hi);
         assert!((hi - c.p_max_eigenvalue).abs() <= 1e-9 * hi);
-        assert!(lo >= 0.5 && (c.condition_number - hi / lo).abs() <= 1e-9 * hi / lo);
+        assert!(
+            lo >= 0.5 && (c.condition_number.expect("P ≻ 0") - hi / lo).abs() <= 1e-9 * hi / lo
+        );
     }
 }

@@ -178,9 +178,15 @@ fn unstabilizable_plant_is_a_named_assumption_error() {
     };
     let e = error_of(&text);
     match &e {
-        CoreError::Assumption { name, detail } => {
+        CoreError::Assumption {
+            name,
+            fields,
+            detail,
+        } => {
             assert_eq!(name, "stabilizable (A_p, B_p)");
+            assert_eq!(fields, &["plant.A", "plant.B"], "the matrices involved");
             assert!(detail.contains("s = 0.8"), "{detail}");
+            assert!(e.to_string().contains("[plant.A, plant.B]"), "{e}");
         }
         other => panic!("expected an assumption error, got {other}"),
     }
@@ -196,7 +202,7 @@ fn resonant_exosystem_is_a_named_assumption_error() {
       "sampling": { "rate": 2 }
     }"#;
     match error_of(text) {
-        CoreError::Assumption { name, detail } => {
+        CoreError::Assumption { name, detail, .. } => {
             assert!(name.starts_with("non-resonance"), "{name}");
             assert!(detail.contains("resonance at s = ±1i"), "{detail}");
         }

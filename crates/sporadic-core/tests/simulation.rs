@@ -142,7 +142,11 @@ fn assert_mean_within_4_standard_errors(text: &str, paths: usize) {
     for t in [1.0, 5.0, 10.0, 20.0] {
         let k = (t / r.step).round() as usize;
         for i in 0..p {
-            let (mc, se, ex) = (stats.mean_e_p[k][i], stats.stderr_e_p[k][i], exact[k][i]);
+            let (mc, se, ex) = (
+                stats.mean_e_p[k][i],
+                stats.stderr_e_p.as_ref().expect("many paths")[k][i],
+                exact[k][i],
+            );
             assert!(
                 (mc - ex).abs() <= 4.0 * se + 1e-12,
                 "t = {t}, e_p[{i}]: MC {mc} ± {se}, exact {ex}"
@@ -269,7 +273,11 @@ fn measurement_noise_and_a_true_plant_are_accepted_and_reported() {
     let stats = &r.observer.statistics;
     for t in [0.5, 1.0, 2.0, 4.0] {
         let k = (t / r.step).round() as usize;
-        let (mc, se, ex) = (stats.mean_e_p[k][0], stats.stderr_e_p[k][0], exact[k][0]);
+        let (mc, se, ex) = (
+            stats.mean_e_p[k][0],
+            stats.stderr_e_p.as_ref().expect("many paths")[k][0],
+            exact[k][0],
+        );
         assert!(se > 0.0, "t = {t}: the paths differ");
         assert!(
             (mc - ex).abs() <= 4.0 * se,

@@ -67,6 +67,54 @@ pub struct DisplayedPath {
     pub jumps: Vec<JumpRecord>,
 }
 
+impl DisplayedPath {
+    /// The first grid index with a non-finite value, of the series or of a sample's record
+    /// (mapped to the first grid time at or after it); `time` is the run's grid.
+    pub(crate) fn first_non_finite(&self, time: &[f64]) -> usize {
+        use statistics::first_non_finite_row as row;
+        let jump = self
+            .jumps
+            .iter()
+            .find(|j| {
+                j.before
+                    .iter()
+                    .chain(&j.after)
+                    .chain(&j.measured_y_p)
+                    .any(|v| !v.is_finite())
+            })
+            .map_or(usize::MAX, |j| time.partition_point(|t| *t < j.time));
+        [
+            row(&self.e_p),
+            row(&self.y_p),
+            row(&self.y_w),
+            row(&self.u),
+            row(&self.x_p),
+            jump,
+        ]
+        .into_iter()
+        .min()
+        .unwrap_or(0)
+    }
+
+    /// Keeps the first `len` grid times of `time`, and the samples before the first dropped
+    /// time.
+    pub(crate) fn truncate(&mut self, len: usize, time: &[f64]) {
+        for series in [
+            &mut self.e_p,
+            &mut self.y_p,
+            &mut self.y_w,
+            &mut self.u,
+            &mut self.x_p,
+        ] {
+            series.truncate(len);
+        }
+        if let Some(&end) = time.get(len) {
+            self.sample_times.retain(|t| *t < end);
+            self.jumps.retain(|j| j.time < end);
+        }
+    }
+}
+
 #[derive(Clone, Debug, Serialize, Deserialize, PartialEq)]
 pub struct JumpRecord {
     pub time: f64,

@@ -11,8 +11,9 @@ use crate::sampling::PathEvents;
 pub struct PathStatistics {
     /// [time][component]
     pub mean_e_p: Vec<Vec<f64>>,
-    /// Standard error of the mean, [time][component].
-    pub stderr_e_p: Vec<Vec<f64>>,
+    /// Standard error of the mean, [time][component]; absent for a single path (undefined).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub stderr_e_p: Option<Vec<Vec<f64>>>,
     pub quantiles: Quantiles,
 }
 
@@ -32,6 +33,50 @@ fn quantile(sorted: &[f64], q: f64) -> f64 {
     let lo = pos.floor() as usize;
     let hi = (lo + 1).min(sorted.len() - 1);
     sorted[lo] + (pos - lo as f64) * (sorted[hi] - sorted[lo])
+}
+
+impl PathStatistics {
+    /// Keeps the first `len` grid times.
+    pub(crate) fn truncate(&mut self, len: usize) {
+        self.mean_e_p.truncate(len);
+        if let Some(s) = self.stderr_e_p.as_mut() {
+            s.truncate(len);
+        }
+        self.quantiles.p05.truncate(len);
+        self.quantiles.p50.truncate(len);
+        self.quantiles.p95.truncate(len);
+    }
+
+    /// The first grid index with a non-finite statistic (the length when there is none).
+    pub(crate) fn first_non_finite(&self) -> usize {
+        [
+            first_non_finite_row(&self.mean_e_p),
+            self.stderr_e_p
+                .as_deref()
+                .map_or(usize::MAX, first_non_finite_row),
+            first_non_finite_row(&self.quantiles.p05),
+            first_non_finite_row(&self.quantiles.p50),
+            first_non_finite_row(&self.quantiles.p95),
+        ]
+        .into_iter()
+        .min()
+        .unwrap_or(0)
+    }
+}
+
+/// The first index whose row has a non-finite value (the length when none has).
+pub(crate) fn first_non_finite_row(rows: &[Vec<f64>]) -> usize {
+    rows.iter()
+        .position(|r| r.iter().any(|v| !v.is_finite()))
+        .unwrap_or(rows.len())
+}
+
+/// The first index of a non-finite value (the length when there is none).
+pub(crate) fn first_non_finite(values: &[f64]) -> usize {
+    values
+        .iter()
+        .position(|v| !v.is_finite())
+        .unwrap_or(values.len())
 }
 
 pub fn statistics(e_p: &EpSamples) -> PathStatistics {
@@ -66,7 +111,7 @@ pub fn statistics(e_p: &EpSamples) -> PathStatistics {
     }
     PathStatistics {
         mean_e_p: mean,
-        stderr_e_p: stderr,
+        stderr_e_p: (paths > 1).then_some(stderr),
         quantiles: Quantiles {
             p05: q05,
             p50: q50,
@@ -81,7 +126,9 @@ pub fn statistics(e_p: &EpSamples) -> PathStatistics {
 pub struct GapHistogram {
     pub bin_width: f64,
     pub counts: Vec<usize>,
-    pub mean_gap: f64,
+    /// Absent when no path has a sample.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub mean_gap: Option<f64>,
     pub max_gap: f64,
     pub samples: usize,
 }
@@ -106,11 +153,7 @@ pub fn gap_histogram(events: &[PathEvents], bins: usize) -> GapHistogram {
         let k = ((g / bin_width) as usize).min(bins - 1);
         counts[k] += 1;
     }
-    let mean_gap = if gaps.is_empty() {
-        f64::NAN
-    } else {
-        gaps.iter().sum::<f64>() / gaps.len() as f64
-    };
+    let mean_gap = (!gaps.is_empty()).then(|| gaps.iter().sum::<f64>() / gaps.len() as f64);
     GapHistogram {
         bin_width,
         counts,

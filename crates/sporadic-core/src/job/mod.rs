@@ -181,9 +181,21 @@ pub(crate) fn resolve_threads(threads: Option<usize>, field: &str) -> Result<usi
     }
 }
 
-/// Runs a job to its end.
+/// Runs a job to its end. The output keeps the contract on numbers ([`crate::finite`]): one
+/// that would carry a non-finite number is an internal error, never a silent `null`.
 pub fn run(job: &Job, cancel: &CancelToken, progress: &mut dyn FnMut(Progress)) -> Outcome {
     cancel.check()?;
+    let output = dispatch(job, cancel, progress)?;
+    match crate::finite::first_non_finite(&output) {
+        None => Ok(output),
+        Some(path) => Err(CoreError::numerical(format!(
+            "the {} answer would carry a non-finite number at {path}; please report this with the scenario",
+            job.name()
+        ))),
+    }
+}
+
+fn dispatch(job: &Job, cancel: &CancelToken, progress: &mut dyn FnMut(Progress)) -> Outcome {
     let model = job.model()?;
     match job {
         Job::Check { .. } => Ok(JobOutput::Check(Box::new(check::check(&model)?))),

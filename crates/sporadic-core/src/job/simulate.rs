@@ -7,7 +7,9 @@ use serde::{Deserialize, Serialize};
 
 use crate::cancel::CancelToken;
 use crate::closed_loop::{ClosedLoop, FrontEnd, closed_loop};
-use crate::engine::statistics::{GapHistogram, PathStatistics, gap_histogram, statistics};
+use crate::engine::statistics::{
+    GapHistogram, PathStatistics, first_non_finite, first_non_finite_row, gap_histogram, statistics,
+};
 use crate::engine::{DisplayedPath, EngineRequest, run_engine};
 use crate::error::{CoreError, Result};
 use crate::moments::{exact_mean_e_p, exact_rates, exact_second_moments};
@@ -27,6 +29,41 @@ pub struct FrontEndReport {
     /// design model, since the mean obeys a linear ODE).
     pub exact_mean_e_p: Option<Vec<Vec<f64>>>,
     pub displayed: Vec<DisplayedPath>,
+    /// The first grid time at which a number of this front end stopped being finite (the
+    /// loop diverged, or overflowed): every array of this front end ends just before it.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub diverged_at: Option<f64>,
+}
+
+impl FrontEndReport {
+    /// The first grid index with a non-finite value in this front end's arrays.
+    fn first_non_finite(&self, time: &[f64]) -> usize {
+        let exact = self
+            .exact_mean_e_p
+            .as_deref()
+            .map_or(usize::MAX, first_non_finite_row);
+        self.displayed
+            .iter()
+            .map(|d| d.first_non_finite(time))
+            .chain([self.statistics.first_non_finite(), exact])
+            .min()
+            .unwrap_or(usize::MAX)
+    }
+
+    /// Ends every array at grid index `len` (exclusive), recording where it diverged.
+    fn truncate(&mut self, len: usize, time: &[f64]) {
+        if len >= time.len() {
+            return;
+        }
+        self.diverged_at = Some(time[len]);
+        self.statistics.truncate(len);
+        if let Some(e) = self.exact_mean_e_p.as_mut() {
+            e.truncate(len);
+        }
+        for d in &mut self.displayed {
+            d.truncate(len, time);
+        }
+    }
 }
 
 /// The CLI's `simulate` answer.
@@ -44,6 +81,10 @@ pub struct SimulationReport {
     pub ms_x_tilde_exact: Option<Vec<f64>>,
     /// The LMI certificate cond(P) e^{−γt} ‖χ̃(0)‖² [eq:27a] (for a synthesized observer).
     pub certificate_bound: Option<Vec<f64>>,
+    /// The observer's divergence (see [`FrontEndReport::diverged_at`]): `time` and every
+    /// top-level array end just before it; the last time kept is `last_finite_time`.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub last_finite_time: Option<f64>,
     /// Sample instants of the first path.
     pub sample_times: Vec<f64>,
     /// Longest inter-sample gap over all paths.
@@ -115,7 +156,11 @@ pub(super) fn simulate(
                     "LMI (23) is infeasible at λ = {rate}, γ = {gamma}: no observer to simulate"
                 )));
             };
-            let cond = r.certificate.as_ref().map(|c| (c.condition_number, gamma));
+            let cond = r
+                .certificate
+                .as_ref()
+                .and_then(|c| c.condition_number)
+                .map(|c| (c, gamma));
             (q, w, "synthesized", cond)
         }
     };
@@ -163,19 +208,19 @@ pub(super) fn simulate(
             .get(k)
             .map(|v| v.iter().map(|x| x / n).collect::<Vec<f64>>())
     };
-    let ms_chi_tilde_mc = mc(0);
+    let mut ms_chi_tilde_mc = mc(0);
     // ‖x̃‖² = ‖x̃_α‖² + ‖χ̃‖².
-    let ms_x_tilde_mc = match (mc(0), mc(1)) {
+    let mut ms_x_tilde_mc = match (mc(0), mc(1)) {
         (Some(c), Some(a)) => Some(c.iter().zip(&a).map(|(x, y)| x + y).collect()),
         _ => None,
     };
-    let (ms_chi_tilde_exact, ms_x_tilde_exact) = if theory && !mismatch {
+    let (mut ms_chi_tilde_exact, mut ms_x_tilde_exact) = if theory && !mismatch {
         exact_second_moments(&design, &q, &w, rate, &cl, &s0, run.step, run.steps)?.unzip()
     } else {
         (None, None)
     };
     let time = run.time_grid();
-    let certificate_bound = match (certificate, &cl.chi_tilde, theory && !mismatch) {
+    let mut certificate_bound = match (certificate, &cl.chi_tilde, theory && !mismatch) {
         (Some((cond, gamma)), Some(tchi), true) => {
             let chi0 = (tchi * &s0).norm_squared();
             Some(
@@ -191,6 +236,7 @@ pub(super) fn simulate(
         statistics: statistics(&observed.e_p),
         exact_mean_e_p: exact_mean_if_poisson(&cl, rate, theory, &s0, run.step, run.steps)?,
         displayed: observed.displayed,
+        diverged_at: None,
     };
     let baseline = if run.baseline {
         let zoh = closed_loop(&design, None, &plant, FrontEnd::ZeroOrderHold)?;
@@ -212,10 +258,45 @@ pub(super) fn simulate(
             statistics: statistics(&out.e_p),
             exact_mean_e_p: exact_mean_if_poisson(&zoh, rate, theory, &z0, run.step, run.steps)?,
             displayed: out.displayed,
+            diverged_at: None,
         })
     } else {
         None
     };
+    // The contract on numbers (crate::finite): a diverging loop ends its arrays at the first
+    // grid time where a number stops being finite, and says so.
+    let mut observer = observer;
+    let mut top = [
+        &mut ms_chi_tilde_mc,
+        &mut ms_chi_tilde_exact,
+        &mut ms_x_tilde_mc,
+        &mut ms_x_tilde_exact,
+        &mut certificate_bound,
+    ];
+    let end = top
+        .iter()
+        .map(|a| a.as_deref().map_or(usize::MAX, first_non_finite))
+        .chain([observer.first_non_finite(&time)])
+        .min()
+        .unwrap_or(usize::MAX);
+    let mut time = time;
+    let mut last_finite_time = None;
+    if end < time.len() {
+        observer.truncate(end, &time);
+        for a in top.iter_mut() {
+            if let Some(v) = a.as_mut() {
+                v.truncate(end);
+            }
+        }
+        last_finite_time = end.checked_sub(1).map(|k| time[k]);
+        time.truncate(end);
+    }
+    let mut baseline = baseline;
+    if let Some(b) = baseline.as_mut() {
+        let full = run.time_grid();
+        let end = b.first_non_finite(&full).min(time.len());
+        b.truncate(end, &full);
+    }
     let gaps = gap_histogram(&events, 40);
     let mut notes = vec![
         "The Monte-Carlo second moment E‖χ̃‖² is dominated by rare long inter-sample gaps and converges slowly in the number of paths; the exact value is the one to trust.".to_string(),
@@ -229,6 +310,26 @@ pub(super) fn simulate(
     if run.noise > 0.0 {
         notes.push(format!("Measurement noise of standard deviation {} on each sampled y_p: it does not change the mean; it adds a floor to the second moments.", run.noise));
     }
+    if let Some(t) = observer.diverged_at {
+        notes.push(format!("The closed loop diverged: at t = {t} s a number stopped being finite, so time and every array end just before it (diverged_at, last_finite_time)."));
+    }
+    if let Some(t) = baseline.as_ref().and_then(|b| b.diverged_at) {
+        notes.push(format!(
+            "The zero-order-hold baseline diverged at t = {t} s: its arrays end just before it."
+        ));
+    }
+    if run.paths == 1 {
+        notes.push(
+            "One path: the standard error of the mean is undefined and omitted (stderr_e_p)."
+                .to_string(),
+        );
+    }
+    if gaps.mean_gap.is_none() {
+        notes.push(
+            "No path has a sample within the horizon: the mean gap is undefined and omitted."
+                .to_string(),
+        );
+    }
     Ok(SimulationReport {
         time,
         observer,
@@ -237,6 +338,7 @@ pub(super) fn simulate(
         ms_x_tilde_mc,
         ms_x_tilde_exact,
         certificate_bound,
+        last_finite_time,
         sample_times: events.first().map(|e| e.times.clone()).unwrap_or_default(),
         max_gap: gaps.max_gap,
         gap_histogram: gaps,

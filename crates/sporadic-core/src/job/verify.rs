@@ -4,6 +4,7 @@
 use serde::{Deserialize, Serialize};
 
 use crate::closed_loop::{FrontEnd, closed_loop};
+use crate::engine::statistics::{first_non_finite, first_non_finite_row};
 use crate::error::{CoreError, Result};
 use crate::moments::{MomentTrajectories, exact_mean_e_p, exact_rates, exact_second_moments};
 use crate::scenario::Model;
@@ -27,6 +28,10 @@ pub struct VerifyReport {
     /// Exact trajectories on the scenario's simulation grid (from its initial state).
     pub time: Vec<f64>,
     pub trajectories: MomentTrajectories,
+    /// The first grid time at which an exact trajectory overflowed (an unstable design grows
+    /// without bound): `time` and the trajectories end just before it.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub diverged_at: Option<f64>,
 }
 
 pub(super) fn verify(model: &Model) -> Result<VerifyReport> {
@@ -47,7 +52,7 @@ pub(super) fn verify(model: &Model) -> Result<VerifyReport> {
             exact.ms_decay_rate, exact.full_loop_ms_decay_rate, best
         )
     } else {
-        format!(
+        let mut v = format!(
             "NOT mean-square stable at λ = {rate}: the second moment grows at rate {:.4} (mean {})",
             -exact.full_loop_ms_decay_rate,
             if exact.full_loop_mean_decay_rate > 0.0 {
@@ -55,18 +60,52 @@ pub(super) fn verify(model: &Model) -> Result<VerifyReport> {
             } else {
                 format!("grows at rate {:.4}", -exact.full_loop_mean_decay_rate)
             }
-        )
+        );
+        if let Some(why) = design.instability() {
+            v.push_str("; ");
+            v.push_str(&why);
+        }
+        v
     };
     let sim = &model.simulation;
     let cl = closed_loop(&design, Some((q, w)), &design.plant, FrontEnd::Observer)?;
     let s0 = cl.initial_state(&sim.x_p0, &sim.w0);
     let (ms_chi_tilde, ms_full_state) =
         exact_second_moments(&design, q, w, rate, &cl, &s0, sim.step, sim.steps)?.unzip();
-    let trajectories = MomentTrajectories {
+    let mut trajectories = MomentTrajectories {
         mean_e_p: exact_mean_e_p(&cl, rate, &s0, sim.step, sim.steps)?,
         ms_chi_tilde,
         ms_full_state,
     };
+    let mut time = sim.time_grid();
+    let end = [
+        first_non_finite_row(&trajectories.mean_e_p),
+        trajectories
+            .ms_chi_tilde
+            .as_deref()
+            .map_or(usize::MAX, first_non_finite),
+        trajectories
+            .ms_full_state
+            .as_deref()
+            .map_or(usize::MAX, first_non_finite),
+    ]
+    .into_iter()
+    .min()
+    .unwrap_or(usize::MAX);
+    let diverged_at = time.get(end).copied();
+    if diverged_at.is_some() {
+        time.truncate(end);
+        trajectories.mean_e_p.truncate(end);
+        for series in [
+            &mut trajectories.ms_chi_tilde,
+            &mut trajectories.ms_full_state,
+        ]
+        .into_iter()
+        .flatten()
+        {
+            series.truncate(end);
+        }
+    }
     Ok(VerifyReport {
         sampling_rate: rate.get(),
         ms_decay_rate: exact.ms_decay_rate,
@@ -77,7 +116,8 @@ pub(super) fn verify(model: &Model) -> Result<VerifyReport> {
         extended_closed_loop_decay: design.extended_closed_loop_decay,
         best_possible_ms_decay_rate: best,
         verdict,
-        time: sim.time_grid(),
+        time,
         trajectories,
+        diverged_at,
     })
 }

@@ -35,6 +35,15 @@ pub fn parse_scenario(text: &str) -> Result<Scenario> {
             ),
         ));
     }
+    // Arrays where the format has objects, named before serde reads a struct from them.
+    if let Ok(written) = serde_json::from_str::<Value>(text)
+        && let Some(path) = array_for_object(&written, &exemplar(), String::new())
+    {
+        return Err(CoreError::invalid(
+            if path.is_empty() { "scenario" } else { &path },
+            "must be a JSON object {…}, not an array",
+        ));
+    }
     let de = &mut serde_json::Deserializer::from_str(text);
     let scenario: Scenario = serde_path_to_error::deserialize(de).map_err(|e| {
         let path = e.path().to_string();
@@ -86,6 +95,59 @@ fn array_for_object(written: &Value, typed: &Value, path: String) -> Option<Stri
             .find_map(|(i, (wv, tv))| array_for_object(wv, tv, format!("{path}[{i}]"))),
         _ => None,
     }
+}
+
+/// A scenario with every optional part present, serialized: where the format has objects.
+fn exemplar() -> Value {
+    let m = || vec![vec![0.0]];
+    let plant = PlantSpec {
+        a: m(),
+        b: m(),
+        e: m(),
+        c: m(),
+        f: m(),
+    };
+    let s = Scenario {
+        version: FORMAT_VERSION,
+        name: Some(String::new()),
+        plant: plant.clone(),
+        exosystem: ExosystemSpec { s: m() },
+        sampling: SamplingSpec { rate: 1.0 },
+        internal_model: Some(InternalModelSpec {
+            g1: m(),
+            g2: m(),
+            k: m(),
+        }),
+        stabilizer: Some(StabilizerSpec {
+            a: m(),
+            b: m(),
+            c: m(),
+            d: m(),
+        }),
+        design: Some(DesignSpec {
+            feedthrough: Some(m()),
+            ..Default::default()
+        }),
+        observer: Some(ObserverSpec { q: m(), w: m() }),
+        synthesis: Some(SynthesisSpec {
+            decay_rate: Some(1.0),
+            margin: 0.0,
+        }),
+        simulation: Some(SimulationSpec {
+            process: ProcessSpec {
+                kind: ProcessKind::Erlang,
+                shape: Some(1.0),
+            },
+            initial: Some(InitialSpec {
+                x_p: Some(vec![0.0]),
+                w: Some(vec![0.0]),
+            }),
+            measurement_noise: Some(0.0),
+            true_plant: Some(plant),
+            ..Default::default()
+        }),
+    };
+    serde_json::to_value(&s).unwrap_or(Value::Null)
 }
 
 fn describe_json_error(e: &serde_json::Error) -> String {

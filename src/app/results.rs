@@ -166,7 +166,9 @@ pub fn results_ui(ui: &mut egui::Ui, r: &Results) {
                 ));
                 ui.label(format!(
                     "longest inter-sample gap {:.2} s over {} gaps (mean {:.3} s)",
-                    s.max_gap, s.gap_histogram.samples, s.gap_histogram.mean_gap
+                    s.max_gap,
+                    s.gap_histogram.samples,
+                    s.gap_histogram.mean_gap.unwrap_or(f64::NAN)
                 ));
                 for n in &s.notes {
                     ui.label(RichText::new(n).italics());
@@ -307,7 +309,7 @@ fn synthesis_ui(ui: &mut egui::Ui, s: &SynthesisReport, what: &str) {
             -0.5 * s.margin,
             c.p_min_eigenvalue,
             c.p_max_eigenvalue,
-            c.condition_number
+            c.condition_number.unwrap_or(f64::NAN)
         ));
     }
     let sv = &s.solver;
@@ -318,8 +320,8 @@ fn synthesis_ui(ui: &mut egui::Ui, s: &SynthesisReport, what: &str) {
             sv.solver_version,
             sv.status,
             sv.iterations,
-            sv.primal_residual,
-            sv.dual_residual,
+            sv.primal_residual.unwrap_or(f64::NAN),
+            sv.dual_residual.unwrap_or(f64::NAN),
             sv.solve_time * 1e3
         ))
         .small(),

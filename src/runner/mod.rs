@@ -1,5 +1,5 @@
 //! Runs core jobs off the UI thread: a `std::thread` natively, a Web Worker in the browser.
-//! Both speak the same protocol (`protocol.rs`, serde JSON in the browser) and report
+//! Both speak the same protocol (`protocol.rs`, CBOR over `postMessage` in the browser) and report
 //! [`RunnerEvent`]s that the app drains once per frame. A new job supersedes the running one;
 //! a job that fails, panics, or takes its worker down becomes an event, never a crash of the UI.
 

@@ -1,7 +1,6 @@
 //! Messages between the app and its worker, as serde types, encoded as CBOR bytes over
-//! `postMessage` in the browser. Not JSON: results carry NaN and ±∞ (an infeasible SDP's
-//! objective, a gap statistic with no gaps), which JSON cannot represent and would turn into
-//! `null`, failing the read on the other side.
+//! `postMessage` in the browser: compact, typed, and exact for every f64 (the core's answers
+//! carry only finite numbers, `sporadic_core::finite`).
 
 use serde::{Deserialize, Serialize};
 use sporadic_core::Progress;

@@ -13,7 +13,7 @@
 //! asked for are LAPACK's documented minima; the work arrays are not used.
 //!
 //! Cholesky and LU are written out here (their `info` semantics need the pivot at which they
-//! stop); the eigen and singular value decompositions use nalgebra's implicit-QR algorithms.
+//! stop); the symmetric eigendecomposition uses nalgebra's implicit QR, the SVD a one-sided Jacobi.
 //! Differences from reference LAPACK that callers could observe: `abstol` of `?syevr` is
 //! ignored (nalgebra converges to machine precision), on exit the input matrix of `?syevr`,
 //! `?gesdd` and `?gesvd` is left as it was (LAPACK leaves it "destroyed") unless `jobz = 'O'`

@@ -30,6 +30,11 @@ pub const LIMITS: Limits = Limits {
     closed_loop_states: 24,
 };
 
+/// Largest magnitude of a scenario's entries: beyond it every product of the design (gains
+/// times matrices, the moment operators) leaves the range where double precision means
+/// anything.
+pub const MAX_ENTRY: f64 = 1e12;
+
 /// Most paths of a Monte-Carlo run.
 pub const MAX_PATHS: usize = 100_000;
 /// Most grid steps (horizon / step) of a run or of the exact trajectories.

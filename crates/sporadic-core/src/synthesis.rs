@@ -256,8 +256,8 @@ pub struct MaxDecayReport {
 }
 
 /// The next point to probe in a bracket [lo, hi] when the middle gave no verdict: the
-/// fractions tried in turn.
-const PROBE_FRACTIONS: [f64; 3] = [0.5, 0.75, 0.25];
+/// fractions tried in turn, towards the certified end first.
+const PROBE_FRACTIONS: [f64; 4] = [0.5, 0.75, 0.875, 0.25];
 
 /// γ_max(λ) by bisection on γ ∈ (0, λ − 2 max Re eig 𝔄): feasibility is monotone in γ; a
 /// step moves the bracket only with a verdict (certified: up; not certified: down), never
@@ -472,47 +472,71 @@ fn min_rate_search(
             hi *= 2.0;
         }
     }
-    // The bisection, then the check just below the answer.
-    for _round in 0..8 {
-        let Some(mut hi) = best.as_ref().map(|(r, _)| *r) else {
-            break;
-        };
-        // Relative to hi, but not below tol·γ: with lo = 0 (a bound γ + 2 max Re eig 𝔄 ≤ 0)
-        // a purely relative test would halve hi until it underflows.
-        'bisect: while hi - lo > tol * hi.max(decay.get()) {
+    // The bisection while the solver gives verdicts; then a descent from the answer in
+    // steps of 1 % (doubling while they certify, back to 1 % when one does not), which ends
+    // only when 0.99·λ_min has been probed and does not certify. Unknown regions and flips
+    // near the boundary cannot hide a certifiable λ more than 1 % below the answer.
+    let mut budget = 120usize;
+    let bisect = |lo: &mut f64,
+                  best: &mut Option<(f64, Probe)>,
+                  prober: &mut Prober,
+                  budget: &mut usize|
+     -> Result<()> {
+        while let Some(hi) = best.as_ref().map(|(r, _)| *r) {
+            // Relative to hi, but not below tol·γ: with lo = 0 (a bound γ + 2 max Re eig 𝔄
+            // ≤ 0) a purely relative test would halve hi until it underflows.
+            if hi - *lo <= tol * hi.max(decay.get()) || *budget == 0 {
+                break;
+            }
+            let mut verdict = Verdict::Unknown;
             for f in PROBE_FRACTIONS {
-                let rate = lo + f * (hi - lo);
+                let rate = *lo + f * (hi - *lo);
+                *budget = budget.saturating_sub(1);
                 let probe = prober.probe(SamplingRate(rate), decay)?;
-                let verdict = probe.verdict;
-                consider(rate, probe, &mut lo, &mut best);
+                verdict = probe.verdict;
+                consider(rate, probe, lo, best);
                 if verdict != Verdict::Unknown {
-                    hi = best.as_ref().map_or(hi, |(r, _)| *r);
-                    continue 'bisect;
+                    break;
                 }
             }
-            break; // no verdict anywhere in the bracket: it is reported as it stands
+            if verdict == Verdict::Unknown {
+                break; // no verdict anywhere in the bracket: the descent takes over
+            }
         }
-        let below = 0.99 * hi;
-        if below <= necessary {
+        Ok(())
+    };
+    bisect(&mut lo, &mut best, &mut prober, &mut budget)?;
+    let mut step = 0.01;
+    while let Some(hi) = best.as_ref().map(|(r, _)| *r) {
+        let below = hi * (1.0 - step);
+        if below <= necessary || budget == 0 {
             break;
         }
+        budget -= 1;
         let probe = prober.probe(SamplingRate(below), decay)?;
-        if probe.verdict != Verdict::Certified {
+        if probe.verdict == Verdict::Certified {
+            // The bracket's lower end was a flip, or the single SDP's bound too optimistic.
+            if below < proven {
+                proven = necessary;
+            }
+            lo = prober
+                .steps
+                .iter()
+                .filter(|s| s.verdict == Verdict::NotCertified && s.sampling_rate < below)
+                .map(|s| s.sampling_rate)
+                .fold(proven, f64::max);
+            consider(below, probe, &mut lo, &mut best);
+            step = (step * 2.0).min(0.5);
+            if lo > 0.0 && below - lo > tol * below {
+                bisect(&mut lo, &mut best, &mut prober, &mut budget)?;
+                step = 0.01;
+            }
+        } else if step > 0.01 {
+            step = 0.01;
+        } else {
             consider(below, probe, &mut lo, &mut best);
             break;
         }
-        // Certified 1 % below: the bracket's lower end was a flip (or the single SDP's bound
-        // was too optimistic); search below it from what is still known.
-        if below < proven {
-            proven = necessary;
-        }
-        lo = prober
-            .steps
-            .iter()
-            .filter(|s| s.verdict == Verdict::NotCertified && s.sampling_rate < below)
-            .map(|s| s.sampling_rate)
-            .fold(proven, f64::max);
-        consider(below, probe, &mut lo, &mut best);
     }
     let sampling_rate_min = best.as_ref().map(|(r, _)| *r);
     let sampling_rate_bracket = sampling_rate_min.map(|r| [lo.min(r), r]);

@@ -331,13 +331,19 @@ fn a_diverging_loop_ends_its_arrays_at_diverged_at_and_carries_no_non_finite_num
     assert_eq!(r.last_finite_time, r.time.last().copied());
     assert!(r.last_finite_time.expect("some time is kept") < t);
     assert!(r.notes.iter().any(|n| n.contains("diverged")));
-    // Noise of 1e300 overflows at once: the same contract.
+    // Noise (or any entry) of 1e300 would overflow at once: refused by a documented limit.
     let noisy = edited(
         EXAMPLE1_PUBLISHED,
         &[(&["simulation", "measurement_noise"], json!(1e300))],
     );
-    let r = simulate(&noisy, &SimulationOverrides::default()).expect("a result");
-    assert!(first_non_finite(&r).is_none() && r.observer.diverged_at.is_some());
+    let e = simulate(&noisy, &SimulationOverrides::default()).expect_err("refused");
+    assert_eq!(field_of(&e), "simulation.measurement_noise", "{e}");
+    let huge = edited(
+        EXAMPLE1_PUBLISHED,
+        &[(&["observer", "W"], json!([[1e300]]))],
+    );
+    let e = huge.validate().expect_err("refused");
+    assert!(e.to_string().contains("at most 1e12"), "{e}");
 }
 
 #[test]

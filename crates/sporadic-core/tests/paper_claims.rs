@@ -46,7 +46,7 @@ fn printed_a_zeta_of_both_examples_follows_from_k_1_0() {
 #[test]
 fn example1_extended_closed_loop_is_hurwitz_and_property1_holds() {
     let d = design(&model(EXAMPLE1)).expect("design");
-    // The paper states β = 0.1, a lower bound (MATH.md §9): the actual decay is 0.8.
+    // The paper states β = 0.1, a lower bound (docs/math.md §9): the actual decay is 0.8.
     assert!(
         d.extended_closed_loop_decay >= 0.1,
         "decay {}",
@@ -315,4 +315,84 @@ fn certificate_is_the_eigenvalue_check_of_lmi_23_rebuilt_from_p_q_w() {
             lo >= 0.5 && (c.condition_number.expect("P ≻ 0") - hi / lo).abs() <= 1e-9 * hi / lo
         );
     }
+}
+
+/// Can the rounding of the printed digits explain that the printed Example 2 design is not
+/// mean-square stable (docs/math.md §9, §10)? Every non-integer printed entry of B_ζ, C_ζ, Q
+/// and W is moved within half a unit of its last printed digit (A_ζ rebuilt from them by the
+/// construction it follows, integers kept: they are structural), at random and at the corners
+/// of the box, and the exact mean-square rate at λ = 4.5 is recomputed. Measured: the rate
+/// stays near −2.81 everywhere in the box, so rounding cannot explain it.
+#[test]
+fn example2_printed_design_stays_unstable_under_every_rounding_of_its_digits() {
+    let text = EXAMPLE2_PUBLISHED;
+    let v: serde_json::Value = serde_json::from_str(text).expect("preset");
+    // Half a unit of the last printed digit of each number, from the preset's text.
+    let half_unit = |x: &serde_json::Value| -> f64 {
+        let s = x.to_string();
+        match s.split_once('.') {
+            Some((_, decimals)) => 0.5 * 10f64.powi(-(decimals.len() as i32)),
+            None => 0.0,
+        }
+    };
+    let (m0, _) = prepared(text);
+    let mut rng_state: u64 = 0x2E_5A_1B;
+    let mut uniform = || {
+        rng_state = rng_state
+            .wrapping_mul(6364136223846793005)
+            .wrapping_add(1442695040888963407);
+        (rng_state >> 11) as f64 / (1u64 << 53) as f64 * 2.0 - 1.0
+    };
+    let entries = |key: &str, name: &str| -> Vec<(f64, f64)> {
+        v[key][name]
+            .as_array()
+            .expect("rows")
+            .iter()
+            .flat_map(|row| row.as_array().expect("row").clone())
+            .map(|x| (x.as_f64().expect("number"), half_unit(&x)))
+            .collect()
+    };
+    let groups = [
+        entries("stabilizer", "B"),
+        entries("stabilizer", "C"),
+        entries("observer", "Q"),
+        entries("observer", "W"),
+    ];
+    let dims = [(4, 1), (1, 4), (8, 1), (1, 1)];
+    let mut worst = f64::INFINITY;
+    let mut best = f64::NEG_INFINITY;
+    for sample in 0..400 {
+        // Half of the samples at corners of the box (each entry at ±half a unit).
+        let corner = sample % 2 == 0;
+        let moved: Vec<DMatrix<f64>> = groups
+            .iter()
+            .zip(dims)
+            .map(|(g, (r, c))| {
+                let vals: Vec<f64> = g
+                    .iter()
+                    .map(|(x, h)| {
+                        let u = uniform();
+                        x + h * if corner { u.signum() } else { u }
+                    })
+                    .collect();
+                DMatrix::from_row_slice(r, c, &vals)
+            })
+            .collect();
+        let mut m = m0.clone();
+        let (g1, g2, k) = m.internal_model.clone().expect("printed");
+        let d_zeta = m.stabilizer.as_ref().expect("printed").3.clone();
+        let a_zeta = stabilizer_state_matrix(&m.plant, &g1, &g2, &k, &moved[0], &moved[1], &d_zeta);
+        m.stabilizer = Some((a_zeta, moved[0].clone(), moved[1].clone(), d_zeta));
+        let d = design(&m).expect("design");
+        let r = exact_rates(&d, &moved[2], &moved[3], SamplingRate(4.5)).expect("rates");
+        worst = worst.min(r.ms_decay_rate);
+        best = best.max(r.ms_decay_rate);
+    }
+    eprintln!(
+        "printed Example 2 design, 400 roundings of its digits: exact mean-square rate in [{worst:.4}, {best:.4}]"
+    );
+    assert!(
+        best < -2.5,
+        "a rounding of the printed digits is stable: {best}"
+    );
 }

@@ -139,7 +139,7 @@ fn non_positive_rates_are_rejected() {
     let e = error_of(&edited(&["synthesis", "margin"], serde_json::json!(-1.0)));
     assert!(
         e.to_string()
-            .starts_with("synthesis.margin: must be a finite number ≥ 0")
+            .starts_with("synthesis.margin: must be a finite number in [0, 1]")
     );
 }
 

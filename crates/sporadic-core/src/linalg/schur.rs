@@ -623,6 +623,17 @@ impl RealSchur {
                 eigenvalues: Vec::new(),
             });
         }
+        // Scale by a power of two into a safe range first (as `dgeev`): the balancing norms
+        // and the QR sweep square entries, which overflows from about 1e154 on.
+        let anrm = t.amax();
+        let scale = if anrm > 0.0 && !(1e-100..=1e100).contains(&anrm) {
+            2f64.powi(-(anrm.log2().round() as i32))
+        } else {
+            1.0
+        };
+        if scale != 1.0 {
+            t *= scale;
+        }
         let (ilo, ihi) = balance(&mut t);
         hessenberg(&mut t, &mut z, ilo, ihi);
         let mut wr = vec![0.0; n];
@@ -634,6 +645,13 @@ impl RealSchur {
             hessenberg_qr(&mut t, &mut z, ilo, ihi, &mut wr, &mut wi)?;
         } else {
             wr[ilo] = t[(ilo, ilo)];
+        }
+        if scale != 1.0 {
+            t /= scale;
+            for (r, i) in wr.iter_mut().zip(wi.iter_mut()) {
+                *r /= scale;
+                *i /= scale;
+            }
         }
         Ok(Self {
             t,

@@ -7,6 +7,7 @@
 //! is read.
 
 pub mod model;
+pub mod process;
 pub mod spec;
 
 pub use model::{
@@ -14,6 +15,7 @@ pub use model::{
     SimulationOverrides, SimulationSettings, StabilizerMatrices, matrix_of, rows_of,
 };
 pub(crate) use model::{check_closed_loop_size, positive};
+pub use process::SamplingProcess;
 pub use spec::*;
 
 use serde_json::Value;

@@ -6,15 +6,16 @@
 use nalgebra::{DMatrix, DVector};
 use serde::{Deserialize, Serialize};
 
+use super::process::SamplingProcess;
 use super::spec::{
     Baseline, FORMAT_VERSION, PlantSpec, ProcessKind, ProcessSpec, Rows, Scenario, default_margin,
 };
 use crate::error::{CoreError, Result};
 use crate::limits::{
-    DEFAULT_DISPLAYED_PATHS, LIMITS, MAX_DISPLAYED_PATHS, MAX_PATHS, MAX_STEPS, MAX_STORED_VALUES,
+    DEFAULT_DISPLAYED_PATHS, LIMITS, MAX_DISPLAYED_PATHS, MAX_ENTRY, MAX_PATHS, MAX_STEPS,
+    MAX_STORED_VALUES,
 };
 use crate::rates::{DecayRate, SamplingRate};
-use crate::sampling::SamplingProcess;
 
 /// Dimensions of a validated scenario.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
@@ -230,6 +231,16 @@ pub(crate) fn matrix(
                     ),
                 ));
             }
+            if v.abs() > MAX_ENTRY {
+                return Err(invalid(
+                    field,
+                    format!(
+                        "entry ({}, {}) is {v}: entries must be at most {MAX_ENTRY:e} in magnitude (docs/scenario.md, limits)",
+                        i + 1,
+                        j + 1
+                    ),
+                ));
+            }
         }
     }
     Ok(DMatrix::from_fn(r, c, |i, j| rows[i][j]))
@@ -258,13 +269,27 @@ fn vector_or_zero(
             format!("entry {} is {v}: entries must be finite", i + 1),
         ));
     }
+    if let Some((i, v)) = values.iter().enumerate().find(|(_, v)| v.abs() > MAX_ENTRY) {
+        return Err(invalid(
+            field,
+            format!(
+                "entry {} is {v}: entries must be at most {MAX_ENTRY:e} in magnitude",
+                i + 1
+            ),
+        ));
+    }
     Ok(DVector::from_column_slice(values))
 }
 
-/// A strictly positive finite number.
+/// A strictly positive finite number, at most [`MAX_ENTRY`].
 pub(crate) fn positive(field: &str, v: f64) -> Result<f64> {
-    if v.is_finite() && v > 0.0 {
+    if v.is_finite() && v > 0.0 && v <= MAX_ENTRY {
         Ok(v)
+    } else if v.is_finite() && v > MAX_ENTRY {
+        Err(invalid(
+            field,
+            format!("must be at most {MAX_ENTRY:e} (docs/scenario.md, limits), got {v}"),
+        ))
     } else {
         Err(invalid(
             field,
@@ -418,10 +443,10 @@ impl Scenario {
         let (scenario_decay, margin) = match &self.synthesis {
             None => (None, default_margin()),
             Some(syn) => {
-                if !(syn.margin.is_finite() && syn.margin >= 0.0) {
+                if !(syn.margin.is_finite() && (0.0..=1.0).contains(&syn.margin)) {
                     return Err(invalid(
                         "synthesis.margin",
-                        format!("must be a finite number ≥ 0, got {}", syn.margin),
+                        format!("must be a finite number in [0, 1], got {}", syn.margin),
                     ));
                 }
                 (syn.decay_rate, syn.margin)
@@ -507,10 +532,10 @@ impl Scenario {
         };
         let process = SamplingProcess::from_spec(&process_spec, rate.get())?;
         let noise = spec.measurement_noise.unwrap_or(0.0);
-        if !(noise.is_finite() && noise >= 0.0) {
+        if !(noise.is_finite() && (0.0..=MAX_ENTRY).contains(&noise)) {
             return Err(invalid(
                 "simulation.measurement_noise",
-                format!("must be a finite number ≥ 0, got {noise}"),
+                format!("must be a finite number in [0, {MAX_ENTRY:e}], got {noise}"),
             ));
         }
         let displayed = match o.displayed_paths {

@@ -61,6 +61,19 @@ pub const MAX_MEAN_SAMPLES_PER_STEP: f64 = 8.0;
 pub const MAX_DISPLAYED_VALUES: usize = 8_000_000;
 /// Most multiply-adds of the Monte-Carlo engine, paths × steps × dim(s)² × front ends.
 pub const MAX_ENGINE_WORK: f64 = 4e10;
-/// Most multiply-adds of the exact second-moment trajectories, (steps + 30 D) × D² with D
-/// the half-vectorized dimension of the full error state (2n + p).
-pub const MAX_MOMENT_WORK: f64 = 2e10;
+/// Most work of an exact second-moment trajectory, (steps + 5 D) × D² multiply-adds with D
+/// the half-vectorized dimension of the state (a matrix exponential of order D costs about
+/// 5 D³ in matrix–vector equivalents): about 30 s natively. Beyond it, the trajectory of
+/// the full error state (D up to 1378) is left out with a note; that of χ̃ always fits.
+pub const MAX_MOMENT_WORK: f64 = 1e11;
+/// The work of a search (γ_max, λ_min) in solves of LMI (23) weighted by size: a solve of size
+/// n + p = d weighs (d/9)⁴ (one unit is a solve of the paper's Example 1, a few ms; clarabel's
+/// time grows about so with d). About a minute natively; a search that reaches it stops and
+/// says so, with its bracket as it stands.
+pub const MAX_SEARCH_WORK: f64 = 20_000.0;
+/// The same for a whole λ(γ) curve (its points run on every core), shared equally by its
+/// points so that the answer does not depend on the number of threads.
+pub const MAX_CURVE_WORK: f64 = 20_000.0;
+/// Solves a curve point typically needs: a curve whose points × this × weight exceeds
+/// [`MAX_CURVE_WORK`] is refused before it starts.
+pub const TYPICAL_SOLVES_PER_POINT: f64 = 30.0;

@@ -326,6 +326,12 @@ impl ObserverLmi {
         self.layout.n + self.layout.p
     }
 
+    /// The work of one solve in units of a solve of the paper's Example 1 (n + p = 9):
+    /// (d/9)⁴ for d = n + p, at least 1 (docs/scenario.md, limits).
+    pub fn solve_weight(&self) -> f64 {
+        (self.dimension() as f64 / 9.0).powi(4).max(1.0)
+    }
+
     /// The bound every (Q, W) obeys: λ ≥ γ + 2 max Re eig 𝔄 (docs/math.md §7), clamped at 0.
     pub fn necessary_sampling_rate(&self, decay: DecayRate) -> f64 {
         (decay.get() + 2.0 * self.extended_abscissa).max(0.0)

@@ -238,9 +238,12 @@ pub fn exact_mean_e_p(
         .collect())
 }
 
+/// E‖χ̃‖² and, when asked for, E‖x̃‖² on the grid.
+pub type SecondMoments = (Vec<f64>, Option<Vec<f64>>);
+
 /// (E‖χ̃‖², E‖x̃‖²) on t_k = k h from the deterministic initial state s0 of the closed loop
 /// `cl` built around the design model with observer (Q, W); None when the loop has no χ̃ or
-/// x̃_α read-out (Property 1 unavailable).
+/// x̃_α read-out (Property 1 unavailable). E‖x̃‖² only when `full_state` (it costs the most).
 #[allow(clippy::too_many_arguments)]
 pub fn exact_second_moments(
     design: &Design,
@@ -251,7 +254,8 @@ pub fn exact_second_moments(
     s0: &DVector<f64>,
     step: f64,
     steps: usize,
-) -> Result<Option<(Vec<f64>, Vec<f64>)>> {
+    full_state: bool,
+) -> Result<Option<SecondMoments>> {
     let (Some(tchi), Some(talpha)) = (&cl.chi_tilde, &cl.x_alpha_tilde) else {
         return Ok(None);
     };
@@ -259,12 +263,15 @@ pub fn exact_second_moments(
     let m = error_flow(design, q, w);
     let chi0 = tchi * s0;
     let ms_chi = second_moment_trajectory(&m, &jump_reset(n, p), rate, &chi0, step, steps)?;
+    if !full_state {
+        return Ok(Some((ms_chi, None)));
+    }
     let (flow, jump) = full_error_system(design, &m);
     let mut x0 = DVector::zeros(2 * n + p);
     x0.rows_mut(0, n).copy_from(&(talpha * s0));
     x0.rows_mut(n, n + p).copy_from(&chi0);
     let ms_full = second_moment_trajectory(&flow, &jump, rate, &x0, step, steps)?;
-    Ok(Some((ms_chi, ms_full)))
+    Ok(Some((ms_chi, Some(ms_full))))
 }
 
 #[cfg(test)]

@@ -164,6 +164,10 @@ struct Prober<'a> {
     margin: f64,
     cancel: &'a CancelToken,
     steps: Vec<BisectionStep>,
+    /// Solves left in the search's work budget.
+    remaining: usize,
+    /// The budget ran out: every further probe is unknown without a solve.
+    exhausted: bool,
 }
 
 /// A probe: the verdict, the attempt, and the margin it was checked with.
@@ -174,17 +178,55 @@ struct Probe {
 }
 
 impl<'a> Prober<'a> {
-    fn new(lmi: &'a ObserverLmi, margin: f64, cancel: &'a CancelToken) -> Self {
+    /// A prober with a work budget of `work` units (solves weighted by the LMI's size).
+    fn new(lmi: &'a ObserverLmi, margin: f64, cancel: &'a CancelToken, work: f64) -> Self {
         Self {
             lmi,
             margin,
             cancel,
             steps: Vec::new(),
+            remaining: (work / lmi.solve_weight()).floor().max(1.0) as usize,
+            exhausted: false,
         }
+    }
+
+    /// Takes one solve from the budget.
+    fn take(&mut self) -> bool {
+        if self.remaining == 0 {
+            self.exhausted = true;
+            false
+        } else {
+            self.remaining -= 1;
+            true
+        }
+    }
+
+    /// Why the search stopped early, for its report.
+    fn stopped(&self) -> Option<String> {
+        self.exhausted.then(|| {
+            format!(
+                "the search stopped at its work limit ({} solves of LMI (23) of size {}, docs/scenario.md): its bracket is as far as it got",
+                self.steps.iter().map(|s| 1 + s.retries).sum::<usize>(),
+                self.lmi.dimension()
+            )
+        })
     }
 
     fn probe(&mut self, rate: SamplingRate, decay: DecayRate) -> Result<Probe> {
         self.cancel.check()?;
+        if !self.take() {
+            return Ok(Probe {
+                verdict: Verdict::Unknown,
+                attempt: LmiAttempt {
+                    certified: false,
+                    unknowns: None,
+                    observer: None,
+                    certificate: None,
+                    solver: unsolved_report(),
+                },
+                margin: self.margin,
+            });
+        }
         let mut retries = 0;
         let mut probe = self.feasibility(rate, decay, &Default::default(), self.margin)?;
         // The retries of a failed solve. Near the boundary the feasibility SDP often stalls
@@ -192,7 +234,7 @@ impl<'a> Prober<'a> {
         // trace cap) is always feasible and rarely does, but its cap can cut off designs
         // with a huge P, so it may certify and never refutes. Then other solver settings
         // (clarabel's equilibration off, more iterations), whose answer counts either way.
-        if probe.verdict == Verdict::Unknown {
+        if probe.verdict == Verdict::Unknown && self.take() {
             retries += 1;
             let cap = 1e7 * (self.lmi.dimension() as f64);
             let (attempt, _) = self.lmi.solve_max_margin(rate, decay, self.margin, cap)?;
@@ -204,7 +246,7 @@ impl<'a> Prober<'a> {
                 };
             }
         }
-        if probe.verdict == Verdict::Unknown {
+        if probe.verdict == Verdict::Unknown && self.take() {
             retries += 1;
             let options = crate::sdp::SolverOptions {
                 equilibrate: false,
@@ -252,6 +294,9 @@ pub struct MaxDecayReport {
     pub decay_rate_bracket: Option<[f64; 2]>,
     /// γ < λ − 2 max Re eig 𝔄 for every observer: the bisection's upper end.
     pub necessary_decay_rate: f64,
+    /// Present when the search stopped at its work limit.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub stopped: Option<String>,
     pub steps: Vec<BisectionStep>,
 }
 
@@ -272,7 +317,7 @@ pub fn max_decay(
     let lmi = ObserverLmi::new(design);
     let upper = design.best_possible_ms_decay_rate(rate);
     let tol = BISECTION_TOLERANCE;
-    let mut prober = Prober::new(&lmi, margin, cancel);
+    let mut prober = Prober::new(&lmi, margin, cancel, crate::limits::MAX_SEARCH_WORK);
     let mut best: Option<(f64, Probe)> = None;
     let mut last: Option<(f64, Probe)> = None;
     let mut hi = upper;
@@ -298,7 +343,7 @@ pub fn max_decay(
         'bisect: for k in 0..=60 {
             let Some((lo, _)) = &best else { break };
             let lo = *lo;
-            if hi - lo <= tol * hi {
+            if hi - lo <= tol * hi || prober.exhausted {
                 break;
             }
             progress(Progress::new(
@@ -325,6 +370,7 @@ pub fn max_decay(
         }
     }
     progress(Progress::new(1.0, "done"));
+    let stopped = prober.stopped();
     let decay_rate_max = best.as_ref().map(|(g, _)| *g);
     let decay_rate_bracket = decay_rate_max.map(|g| [g, hi]);
     let (gamma, probe) = match (best, last) {
@@ -341,6 +387,7 @@ pub fn max_decay(
         decay_rate_max,
         decay_rate_bracket,
         necessary_decay_rate: upper,
+        stopped,
         steps: prober.steps,
     })
 }
@@ -361,6 +408,9 @@ pub struct MinRateReport {
     /// γ + 2 max Re eig 𝔄: no observer of this structure does with less (docs/math.md §7).
     pub necessary_sampling_rate: f64,
     pub method: MinRateMethod,
+    /// Present when the search stopped at its work limit.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub stopped: Option<String>,
     pub steps: Vec<BisectionStep>,
 }
 
@@ -400,7 +450,15 @@ pub(crate) fn min_rate_with(
     margin: f64,
     cancel: &CancelToken,
 ) -> Result<MinRateReport> {
-    Ok(min_rate_search(lmi, design, decay, margin, cancel)?.0)
+    Ok(min_rate_search(
+        lmi,
+        design,
+        decay,
+        margin,
+        cancel,
+        crate::limits::MAX_SEARCH_WORK,
+    )?
+    .0)
 }
 
 /// [`min_rate_with`], with the certified point (P1, P2, Q̄, R̄) at λ_min when there is one.
@@ -410,10 +468,11 @@ fn min_rate_search(
     decay: DecayRate,
     margin: f64,
     cancel: &CancelToken,
+    work: f64,
 ) -> Result<(MinRateReport, Option<crate::lmi::LmiUnknowns>)> {
     let tol = BISECTION_TOLERANCE;
     let necessary = lmi.necessary_sampling_rate(decay);
-    let mut prober = Prober::new(lmi, margin, cancel);
+    let mut prober = Prober::new(lmi, margin, cancel, work);
     let mut method = MinRateMethod::Bisection;
     // The single SDP's bound holds in exact arithmetic; the solver's dual objective is only
     // as good as its dual feasibility, so a certified point below it withdraws it (below).
@@ -462,7 +521,7 @@ fn min_rate_search(
     }
     if best.is_none() {
         let mut hi = (2.0 * lo).max(lo + 1.0);
-        while hi <= MAX_SAMPLING_RATE {
+        while hi <= MAX_SAMPLING_RATE && !prober.exhausted {
             let probe = prober.probe(SamplingRate(hi), decay)?;
             let done = probe.verdict == Verdict::Certified;
             consider(hi, probe, &mut lo, &mut best);
@@ -485,7 +544,7 @@ fn min_rate_search(
         while let Some(hi) = best.as_ref().map(|(r, _)| *r) {
             // Relative to hi, but not below tol·γ: with lo = 0 (a bound γ + 2 max Re eig 𝔄
             // ≤ 0) a purely relative test would halve hi until it underflows.
-            if hi - *lo <= tol * hi.max(decay.get()) || *budget == 0 {
+            if hi - *lo <= tol * hi.max(decay.get()) || *budget == 0 || prober.exhausted {
                 break;
             }
             let mut verdict = Verdict::Unknown;
@@ -509,7 +568,7 @@ fn min_rate_search(
     let mut step = 0.01;
     while let Some(hi) = best.as_ref().map(|(r, _)| *r) {
         let below = hi * (1.0 - step);
-        if below <= necessary || budget == 0 {
+        if below <= necessary || budget == 0 || prober.exhausted {
             break;
         }
         budget -= 1;
@@ -566,6 +625,7 @@ fn min_rate_search(
         sampling_rate_lower_bound: proven,
         necessary_sampling_rate: necessary,
         method,
+        stopped: prober.stopped(),
         steps: prober.steps,
     };
     Ok((r, unknowns))
@@ -597,6 +657,9 @@ pub struct CurvePoint {
     /// The index of the larger γ whose certified design also certifies this γ at a lower λ
     /// (LMI (23) is monotone in γ), when the curve was repaired with it.
     pub repaired_from: Option<usize>,
+    /// Present when this point's search stopped at its share of the curve's work limit.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub stopped: Option<String>,
     pub solves: usize,
 }
 
@@ -653,13 +716,16 @@ pub fn curve(
     let lmi = ObserverLmi::new(design);
     let points = grid.points;
     let grid = grid.values();
+    // Each point its share of the curve's budget: the answer must not depend on the threads.
+    let work = (crate::limits::MAX_CURVE_WORK / points as f64).min(crate::limits::MAX_SEARCH_WORK);
     let mut done = 0usize;
     let results = crate::parallel::map_indexed(
         points,
         threads,
         |k| {
             cancel.check()?;
-            let (r, unknowns) = min_rate_search(&lmi, design, DecayRate(grid[k]), margin, cancel)?;
+            let (r, unknowns) =
+                min_rate_search(&lmi, design, DecayRate(grid[k]), margin, cancel, work)?;
             let solves = r.steps.iter().map(|s| 1 + s.retries).sum::<usize>()
                 + usize::from(r.method == MinRateMethod::SingleSdp);
             let feasible = r.design.feasible;
@@ -671,6 +737,7 @@ pub fn curve(
                     necessary_sampling_rate: r.necessary_sampling_rate,
                     sampling_rate_bracket: r.sampling_rate_bracket,
                     repaired_from: None,
+                    stopped: r.stopped.clone(),
                     solves,
                 },
                 unknowns,
@@ -745,6 +812,14 @@ fn repair(lmi: &ObserverLmi, design: &Design, searches: &mut [PointSearch]) -> R
         }
     }
     Ok(())
+}
+
+/// The report of a probe the work budget did not allow.
+fn unsolved_report() -> SolverReport {
+    SolverReport {
+        status: SolverStatus::Unsolved,
+        ..dummy_report()
+    }
 }
 
 /// The report attached to a recheck that solved nothing.

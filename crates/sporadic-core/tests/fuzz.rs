@@ -408,7 +408,9 @@ fn search(t: &mut Tally, seed: u64, scenario: &Scenario, g: &mut Gen) {
         t.findings
             .push(format!("seed {seed}: min-rate: {} steps", r.steps.len()));
     }
-    if let Some(lam) = r.sampling_rate_min {
+    if let Some(lam) = r.sampling_rate_min
+        && r.stopped.is_none()
+    {
         if lam < r.necessary_sampling_rate * (1.0 - 1e-12) {
             t.findings.push(format!(
                 "seed {seed}: min-rate: λ_min {lam} below the necessary bound {}",

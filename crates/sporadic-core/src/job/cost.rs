@@ -6,8 +6,9 @@
 use crate::design::Design;
 use crate::error::{CoreError, Result};
 use crate::limits::{
-    MAX_DISPLAYED_VALUES, MAX_ENGINE_WORK, MAX_MEAN_SAMPLES_PER_STEP, MAX_MOMENT_WORK, MAX_SAMPLES,
-    MAX_SAMPLES_PER_STEP,
+    MAX_CURVE_WORK, MAX_DISPLAYED_VALUES, MAX_ENGINE_WORK, MAX_MEAN_SAMPLES_PER_STEP,
+    MAX_MOMENT_WORK, MAX_SAMPLES, MAX_SAMPLES_PER_STEP, MAX_STORED_VALUES,
+    TYPICAL_SOLVES_PER_POINT,
 };
 use crate::sampling::{EventCap, EventLimits, SamplingProcess};
 use crate::scenario::Model;
@@ -16,34 +17,68 @@ fn refuse(field: &str, message: String) -> CoreError {
     CoreError::invalid(field, message)
 }
 
-/// Multiply-adds of the exact second moments on the grid: (steps + 30 D) × D², D the
-/// half-vectorized dimension of the full error state (x̃_α, χ̃) of size 2n + p.
-fn moment_work(design: &Design, steps: usize) -> f64 {
-    let d = (2 * design.n + design.dims.outputs) as f64;
+/// Work of an exact second-moment trajectory of a `d`-state system on `steps` grid steps:
+/// (steps + 5 D) × D² with D = d(d + 1)/2.
+fn moment_work(d: usize, steps: usize) -> f64 {
+    let d = d as f64;
     let dim = d * (d + 1.0) / 2.0;
-    (steps as f64 + 30.0 * dim) * dim * dim
+    (steps as f64 + 5.0 * dim) * dim * dim
 }
 
-/// The exact trajectories of `verify` and `simulate` fit the budget.
-pub(super) fn exact_moments(model: &Model, design: &Design) -> Result<()> {
+/// Which exact second-moment trajectories `verify` and `simulate` compute: E‖χ̃‖² always
+/// (it fits any grid within the limits), E‖x̃‖² of the full error state (x̃_α, χ̃) when it
+/// fits the budget.
+pub(super) struct MomentPlan {
+    pub full_state: bool,
+    /// Why the full state's trajectory is left out, for the answer's notes.
+    pub note: Option<String>,
+}
+
+pub(super) fn exact_moments(model: &Model, design: &Design) -> Result<MomentPlan> {
     let sim = &model.simulation;
-    let work = moment_work(design, sim.steps);
-    if work > MAX_MOMENT_WORK {
+    let (n, p) = (design.n, design.dims.outputs);
+    let chi = moment_work(n + p, sim.steps);
+    if chi > MAX_MOMENT_WORK {
         return Err(refuse(
             "simulation.step",
             format!(
-                "the exact second moments on {} grid points of a {}-state error system need {work:.1e} operations, beyond the limit of {MAX_MOMENT_WORK:.0e}; use a coarser step or a shorter horizon",
-                sim.steps + 1,
-                2 * design.n + design.dims.outputs
+                "the exact second moment of χ̃ on {} grid points needs {chi:.1e} operations, beyond the limit of {MAX_MOMENT_WORK:.0e}; use a coarser step or a shorter horizon",
+                sim.steps + 1
             ),
         ));
     }
-    Ok(())
+    let full = moment_work(2 * n + p, sim.steps);
+    Ok(if full <= MAX_MOMENT_WORK {
+        MomentPlan {
+            full_state: true,
+            note: None,
+        }
+    } else {
+        MomentPlan {
+            full_state: false,
+            note: Some(format!(
+                "The exact E‖x̃‖² of the {}-state error system on {} grid points would need {full:.1e} operations (limit {MAX_MOMENT_WORK:.0e}): it is left out; E‖χ̃‖² is exact. A coarser step or a shorter horizon brings it back.",
+                2 * n + p,
+                sim.steps + 1
+            )),
+        }
+    })
 }
 
 /// A Monte-Carlo run fits every budget; returns the caps to enforce while drawing.
 pub(super) fn simulation(model: &Model, design: &Design) -> Result<EventLimits> {
     let sim = &model.simulation;
+    let p = design.dims.outputs;
+    if sim.paths.saturating_mul(sim.steps + 1).saturating_mul(p) > MAX_STORED_VALUES {
+        return Err(refuse(
+            "simulation.paths",
+            format!(
+                "{} paths × {} times × {p} outputs exceed the limit of {MAX_STORED_VALUES} stored values; use fewer paths or a coarser step",
+                sim.paths,
+                sim.steps + 1
+            ),
+        ));
+    }
     let rate = model.sampling_rate.get();
     let per_step = rate * sim.step;
     if per_step > MAX_MEAN_SAMPLES_PER_STEP {
@@ -64,11 +99,7 @@ pub(super) fn simulation(model: &Model, design: &Design) -> Result<EventLimits> 
             ),
         ));
     }
-    let (p, m, np) = (
-        design.dims.outputs,
-        design.dims.inputs,
-        design.dims.plant_states,
-    );
+    let (m, np) = (design.dims.inputs, design.dims.plant_states);
     let displayed = sim.displayed * (sim.steps + 1) * (2 * p + m + np);
     if displayed > MAX_DISPLAYED_VALUES {
         return Err(refuse(
@@ -98,14 +129,31 @@ pub(super) fn simulation(model: &Model, design: &Design) -> Result<EventLimits> 
             ),
         ));
     }
-    if sim.process.is_theory() && sim.true_plant.is_none() {
-        exact_moments(model, design)?;
-    }
     Ok(EventLimits {
         total: MAX_SAMPLES,
         per_step: MAX_SAMPLES_PER_STEP,
         step: sim.step,
     })
+}
+
+/// A λ(γ) curve of `points` points fits the work budget (docs/scenario.md, limits).
+pub(super) fn curve(design: &Design, points: usize) -> Result<()> {
+    let d = design.n + design.dims.outputs;
+    let weight = (d as f64 / 9.0).powi(4).max(1.0);
+    let work = points as f64 * TYPICAL_SOLVES_PER_POINT * weight;
+    if work > MAX_CURVE_WORK {
+        let most = (MAX_CURVE_WORK / (TYPICAL_SOLVES_PER_POINT * weight))
+            .floor()
+            .max(1.0);
+        return Err(refuse(
+            "curve.points",
+            format!(
+                "{points} points of LMI (23) of size n + p = {d} would take about {:.0} solves, beyond the work limit; at most {most} points for this design",
+                points as f64 * TYPICAL_SOLVES_PER_POINT
+            ),
+        ));
+    }
+    Ok(())
 }
 
 /// The error of a cap reached while drawing the sample instants.

@@ -67,5 +67,6 @@ pub(super) fn curve(
     let grid = request.grid()?;
     let threads = super::resolve_threads(request.threads, "threads")?;
     let design = super::prepare(model)?;
+    super::cost::curve(&design, grid.points)?;
     synthesis::curve(&design, grid, model.margin, threads, cancel, progress)
 }

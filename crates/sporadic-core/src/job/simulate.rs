@@ -137,6 +137,12 @@ pub(super) fn simulate(
     let design = super::prepare(model)?;
     let limits = super::cost::simulation(model, &design)?;
     let run = &model.simulation;
+    let exact_second = run.process.is_theory() && run.true_plant.is_none();
+    let moment_plan = if exact_second {
+        Some(super::cost::exact_moments(model, &design)?)
+    } else {
+        None
+    };
     let rate = model.sampling_rate;
     let p = model.dims.outputs;
     // The observer: given, or synthesized (and certified) at the scenario's (λ, γ).
@@ -214,8 +220,21 @@ pub(super) fn simulate(
         (Some(c), Some(a)) => Some(c.iter().zip(&a).map(|(x, y)| x + y).collect()),
         _ => None,
     };
-    let (mut ms_chi_tilde_exact, mut ms_x_tilde_exact) = if theory && !mismatch {
-        exact_second_moments(&design, &q, &w, rate, &cl, &s0, run.step, run.steps)?.unzip()
+    let mut moment_note = None;
+    let (mut ms_chi_tilde_exact, mut ms_x_tilde_exact) = if let Some(plan) = moment_plan {
+        moment_note = plan.note;
+        exact_second_moments(
+            &design,
+            &q,
+            &w,
+            rate,
+            &cl,
+            &s0,
+            run.step,
+            run.steps,
+            plan.full_state,
+        )?
+        .map_or((None, None), |(c, f)| (Some(c), f))
     } else {
         (None, None)
     };
@@ -310,6 +329,7 @@ pub(super) fn simulate(
     if run.noise > 0.0 {
         notes.push(format!("Measurement noise of standard deviation {} on each sampled y_p: it does not change the mean; it adds a floor to the second moments.", run.noise));
     }
+    notes.extend(moment_note);
     if let Some(t) = observer.diverged_at {
         notes.push(format!("The closed loop diverged: at t = {t} s a number stopped being finite, so time and every array end just before it (diverged_at, last_finite_time)."));
     }

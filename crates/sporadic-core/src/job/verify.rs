@@ -28,6 +28,9 @@ pub struct VerifyReport {
     /// Exact trajectories on the scenario's simulation grid (from its initial state).
     pub time: Vec<f64>,
     pub trajectories: MomentTrajectories,
+    /// Why a trajectory is left out (the cost limit of the full state's second moment).
+    #[serde(default, skip_serializing_if = "Vec::is_empty")]
+    pub notes: Vec<String>,
     /// The first grid time at which an exact trajectory overflowed (an unstable design grows
     /// without bound): `time` and the trajectories end just before it.
     #[serde(default, skip_serializing_if = "Option::is_none")]
@@ -36,7 +39,7 @@ pub struct VerifyReport {
 
 pub(super) fn verify(model: &Model) -> Result<VerifyReport> {
     let design = super::prepare(model)?;
-    super::cost::exact_moments(model, &design)?;
+    let plan = super::cost::exact_moments(model, &design)?;
     let Some((q, w)) = &model.observer else {
         return Err(CoreError::invalid(
             "observer",
@@ -70,8 +73,18 @@ pub(super) fn verify(model: &Model) -> Result<VerifyReport> {
     let sim = &model.simulation;
     let cl = closed_loop(&design, Some((q, w)), &design.plant, FrontEnd::Observer)?;
     let s0 = cl.initial_state(&sim.x_p0, &sim.w0);
-    let (ms_chi_tilde, ms_full_state) =
-        exact_second_moments(&design, q, w, rate, &cl, &s0, sim.step, sim.steps)?.unzip();
+    let (ms_chi_tilde, ms_full_state) = exact_second_moments(
+        &design,
+        q,
+        w,
+        rate,
+        &cl,
+        &s0,
+        sim.step,
+        sim.steps,
+        plan.full_state,
+    )?
+    .map_or((None, None), |(c, f)| (Some(c), f));
     let mut trajectories = MomentTrajectories {
         mean_e_p: exact_mean_e_p(&cl, rate, &s0, sim.step, sim.steps)?,
         ms_chi_tilde,
@@ -118,6 +131,7 @@ pub(super) fn verify(model: &Model) -> Result<VerifyReport> {
         verdict,
         time,
         trajectories,
+        notes: plan.note.into_iter().collect(),
         diverged_at,
     })
 }

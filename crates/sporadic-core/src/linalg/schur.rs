@@ -393,6 +393,7 @@ fn hessenberg_qr(
     let ulp = ulp();
     let smlnum = safe_min() * (nh as f64 / ulp);
     let itmax = ITERATIONS_PER_EIGENVALUE * nh.max(10);
+    let hnorm = h.norm();
     let mut kdefl = 0usize;
     let (i1, i2) = (0usize, n - 1);
     let mut i = ihi as isize;
@@ -404,7 +405,11 @@ fn hessenberg_qr(
             // A single small subdiagonal entry.
             let mut k = iu;
             while k > l {
-                if h[(k, k - 1)].abs() <= smlnum {
+                // Negligible against the matrix: dropping it is a perturbation of ulp·‖H‖,
+                // within backward stability. (dlahqr's relative test below alone never
+                // deflates a block of zero eigenvalues whose entries are all tiny, as a
+                // low-rank matrix of order 400 has.)
+                if h[(k, k - 1)].abs() <= smlnum.max(ulp * hnorm) {
                     break;
                 }
                 let mut tst = h[(k - 1, k - 1)].abs() + h[(k, k)].abs();

@@ -13,7 +13,6 @@ use super::spec::{
 use crate::error::{CoreError, Result};
 use crate::limits::{
     DEFAULT_DISPLAYED_PATHS, LIMITS, MAX_DISPLAYED_PATHS, MAX_ENTRY, MAX_PATHS, MAX_STEPS,
-    MAX_STORED_VALUES,
 };
 use crate::rates::{DecayRate, SamplingRate};
 
@@ -509,15 +508,6 @@ impl Scenario {
             ));
         }
         let p = dims.outputs;
-        if paths.saturating_mul(steps + 1).saturating_mul(p) > MAX_STORED_VALUES {
-            return Err(invalid(
-                "simulation.paths",
-                format!(
-                    "{paths} paths × {} times × {p} outputs exceed the limit of {MAX_STORED_VALUES} stored values; use fewer paths or a coarser step",
-                    steps + 1
-                ),
-            ));
-        }
         // A kind given as an override brings its own shape (or none): the scenario's shape
         // belongs to the scenario's kind.
         let process_spec = ProcessSpec {

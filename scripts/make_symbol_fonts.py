@@ -21,13 +21,13 @@ SANS = "/usr/share/fonts/truetype/dejavu/DejaVuSans.ttf"
 MATH = "/usr/share/fonts/truetype/dejavu/DejaVuMathTeXGyre.ttf"
 
 chars = set()
-for path in glob.glob(str(ROOT / "src/**/*.rs"), recursive=True) + glob.glob(str(ROOT / "crates/sporadic-core/src/*.rs")):
+for path in glob.glob(str(ROOT / "src/**/*.rs"), recursive=True) + glob.glob(str(ROOT / "crates/sporadic-core/src/**/*.rs"), recursive=True) + glob.glob(str(ROOT / "assets/**/*.md"), recursive=True):
     for line in open(path, encoding="utf-8"):
         for s in re.findall(r'"([^"]*)"', line):
             chars |= {c for c in s if ord(c) > 127}
 # Greek, sub/superscripts, arrows and the usual operators, whether used today or not.
 chars |= {chr(c) for c in list(range(0x391, 0x3CA)) + list(range(0x2070, 0x209D)) + list(range(0x2190, 0x21A0))}
-chars |= set("∈∉∑∏√∞≈≠≤≥±×÷−∂∇⊗⊕‖⪯⪰·…✓✗✔✘⚠▸▾◂▴•°")
+chars |= set("∈∉∑∏√∞≈≠≤≥±×÷−∂∇⊗⊕‖⪯⪰·…✓✗✔✘⚠▸▾◂▴•°▶◀■●○⏸⏵⏹↻↺")
 
 
 def build(source, out, wanted):

@@ -32,11 +32,7 @@ fn main() -> eframe::Result {
     eframe::run_native(
         "sporadic",
         options,
-        Box::new(move |cc| {
-            Ok(Box::new(
-                sporadic::SporadicApp::new(cc).with_fragment(fragment.as_deref()),
-            ))
-        }),
+        Box::new(move |cc| Ok(Box::new(sporadic::SporadicApp::new(cc, fragment)))),
     )
 }
 
@@ -60,7 +56,7 @@ fn main() {
             .start(
                 canvas,
                 eframe::WebOptions::default(),
-                Box::new(|cc| Ok(Box::new(sporadic::SporadicApp::new(cc)))),
+                Box::new(|cc| Ok(Box::new(sporadic::SporadicApp::new(cc, None)))),
             )
             .await;
         match started {

@@ -67,6 +67,11 @@ fn get_matrix_mut<'a>(s: &'a mut Scenario, key: &str) -> Option<&'a mut Rows> {
     })
 }
 
+/// The longest text a matrix field takes (characters): a 24×24 matrix of full-precision
+/// numbers is about 13 000. Longer pastes are cut by the field and refused here, so a 10 MB
+/// paste costs nothing.
+pub const MAX_FIELD_CHARS: usize = 20_000;
+
 /// Everything undo restores.
 #[derive(Clone, Debug, PartialEq)]
 struct Snapshot {
@@ -119,6 +124,9 @@ pub struct Editor {
     last_edit: Option<(String, f64)>,
     /// Given regulator parts set aside when switching to automatic design.
     stash: Option<Scenario>,
+    /// Counts the changes of `last_valid` (every job is stamped with it, so a result whose
+    /// revision is not the current one is known to be stale).
+    revision: u64,
 }
 
 impl Editor {
@@ -134,6 +142,7 @@ impl Editor {
             redo: Vec::new(),
             last_edit: None,
             stash: None,
+            revision: 0,
         };
         e.refresh_texts();
         e.revalidate();
@@ -143,6 +152,7 @@ impl Editor {
     /// Replaces the whole scenario (preset, import, share link), as one undoable step.
     pub fn load(&mut self, scenario: Scenario) {
         self.push_undo(None, 0.0);
+        self.revision += 1;
         self.scenario = scenario;
         self.parse_errors.clear();
         self.stash = None;
@@ -184,9 +194,18 @@ impl Editor {
         } else {
             None
         };
-        if self.parse_errors.is_empty() && self.validation.is_none() {
+        if self.parse_errors.is_empty()
+            && self.validation.is_none()
+            && self.last_valid != self.scenario
+        {
             self.last_valid = self.scenario.clone();
+            self.revision += 1;
         }
+    }
+
+    /// The revision of `last_valid`: it changes whenever what jobs run on changes.
+    pub fn revision(&self) -> u64 {
+        self.revision
     }
 
     pub fn is_valid(&self) -> bool {
@@ -231,6 +250,14 @@ impl Editor {
 
     /// The user typed `text` into the field `key` at time `now` (seconds).
     pub fn edit_text(&mut self, key: &str, text: String, now: f64) {
+        if text.chars().count() > MAX_FIELD_CHARS {
+            self.notice = Some(format!(
+                "{key}: the text given ({} characters) is longer than a matrix field takes \
+                 ({MAX_FIELD_CHARS}); the field keeps its text",
+                text.chars().count()
+            ));
+            return;
+        }
         self.push_undo(Some(key), now);
         self.texts.insert(key.to_string(), text.clone());
         let parsed: Result<(), String> = if VECTOR_FIELDS.contains(&key) {
@@ -264,6 +291,13 @@ impl Editor {
             Err(e) => {
                 self.parse_errors.insert(key.to_string(), e);
             }
+        }
+        // A field holds at most MAX_FIELD_CHARS: a longer paste arrives cut.
+        if text.chars().count() == MAX_FIELD_CHARS {
+            self.notice = Some(format!(
+                "{key}: the field holds at most {MAX_FIELD_CHARS} characters, so a longer paste \
+                 was cut; Undo restores the previous text"
+            ));
         }
         self.revalidate();
     }

@@ -49,55 +49,105 @@ const LAMBDA_HELP: &str = "λ: mean sampling rate of the Poisson process [1/s]; 
 const GAMMA_HELP: &str =
     "γ: mean-square decay rate asked of the estimation error χ̃: E‖χ̃(t)‖² ≤ c e^{−γt}";
 
+/// Width of the symbol column left of each matrix field.
+const SYMBOL_WIDTH: f32 = 34.0;
+
+fn focus_request_id() -> egui::Id {
+    egui::Id::unique("sporadic-focus-request")
+}
+
+/// Puts the keyboard in the matrix field `key` when it is next drawn.
+pub fn request_focus(ctx: &egui::Context, key: &str) {
+    ctx.data_mut(|d| d.insert_temp(focus_request_id(), key.to_string()));
+}
+
+/// Whether the grid of `key` is open (transient UI state under an id of its own, the same
+/// wherever the field is drawn).
+fn grid_open_id(key: &str) -> egui::Id {
+    egui::Id::unique(("sporadic-grid-open", key))
+}
+
+/// One matrix as text, with its symbol, a ▸ to open it as a grid, and its error below.
+///
+/// Everything is drawn inside `push_id(key)` with a salted text id, so the widget ids of a
+/// field never depend on what is drawn above it (an error banner appearing must not move the
+/// keyboard focus to another field), and the text field takes exactly the width left of the
+/// button (a width computed from `available_width()` plus a button overflowed the panel,
+/// which then grew on every frame).
 fn matrix_field_ui(ui: &mut egui::Ui, editor: &mut Editor, key: &str, now: f64) {
-    let label = key.rsplit('.').next().unwrap_or(key).to_string();
     let Some(text) = editor.text(key).cloned() else {
         return;
     };
-    let mut buffer = text.clone();
-    ui.horizontal(|ui| {
-        ui.label(RichText::new(format!("{label:>3}")).monospace())
+    let label = key.rsplit('.').next().unwrap_or(key).to_string();
+    let open_id = grid_open_id(key);
+    ui.push_id(("field", key), |ui| {
+        let mut buffer = text.clone();
+        ui.horizontal(|ui| {
+            ui.add_sized(
+                [SYMBOL_WIDTH, ui.spacing().interact_size.y],
+                egui::Label::new(RichText::new(label).monospace()),
+            )
             .on_hover_text(symbol_help(key));
-        let edit = egui::TextEdit::singleline(&mut buffer)
-            .desired_width(ui.available_width() - 30.0)
-            .font(egui::TextStyle::Monospace)
-            .hint_text(key);
-        let response = ui.add(edit).on_hover_text(format!(
-            "{}\nMATLAB `[a b; c d]` or NumPy `[[a, b], [c, d]]`",
-            symbol_help(key)
-        ));
-        // The accessible name is the field's path (`plant.C`), which is also what the core's
-        // messages call it.
-        response.widget_info(|| egui::WidgetInfo {
-            label: Some(key.to_string()),
-            ..egui::WidgetInfo::text_edit(true, &text, &buffer, key)
+            ui.with_layout(egui::Layout::right_to_left(egui::Align::Center), |ui| {
+                let mut open = ui.data(|d| d.get_temp::<bool>(open_id).unwrap_or(false));
+                let toggle = ui
+                    .small_button(if open { "▾" } else { "▸" })
+                    .on_hover_text(if open {
+                        "close the grid"
+                    } else {
+                        "edit as a grid"
+                    });
+                toggle.widget_info(|| {
+                    egui::WidgetInfo::labeled(egui::Role::Button, true, format!("grid {key}"))
+                });
+                if toggle.clicked() {
+                    open = !open;
+                    ui.data_mut(|d| d.insert_temp(open_id, open));
+                }
+                let response = ui
+                    .add(
+                        egui::TextEdit::singleline(&mut buffer)
+                            .id_salt(("matrix", key))
+                            .char_limit(super::editor::MAX_FIELD_CHARS)
+                            .desired_width(f32::INFINITY)
+                            .font(egui::TextStyle::Monospace)
+                            .hint_text(key),
+                    )
+                    .on_hover_text(format!(
+                        "{}\nMATLAB `[a b; c d]` or NumPy `[[a, b], [c, d]]`",
+                        symbol_help(key)
+                    ));
+                if ui
+                    .data(|d| d.get_temp::<String>(focus_request_id()))
+                    .as_deref()
+                    == Some(key)
+                {
+                    ui.data_mut(|d| d.remove::<String>(focus_request_id()));
+                    response.request_focus();
+                    response.scroll_to_me(Some(egui::Align::Center));
+                }
+                // The accessible name is the field's path (`plant.C`), which is also what the
+                // core's messages call it.
+                response.widget_info(|| egui::WidgetInfo {
+                    label: Some(key.to_string()),
+                    ..egui::WidgetInfo::text_edit(true, &text, &buffer, key)
+                });
+            });
         });
         if buffer != text {
-            editor.edit_text(key, buffer.clone(), now);
+            editor.edit_text(key, buffer, now);
         }
-        let grid_id = ui.scope_id().with(("grid", key));
-        let mut open = ui.data(|d| d.get_temp::<bool>(grid_id).unwrap_or(false));
-        if ui
-            .small_button(if open { "▾" } else { "▸" })
-            .on_hover_text("edit as a grid")
-            .clicked()
-        {
-            open = !open;
-            ui.data_mut(|d| d.insert_temp(grid_id, open));
+        if let Some(e) = editor.error_for(key) {
+            ui.add(egui::Label::new(RichText::new(e).color(ERROR).small()).wrap());
+        }
+        if ui.data(|d| d.get_temp::<bool>(open_id).unwrap_or(false)) {
+            grid_ui(ui, editor, key, now);
         }
     });
-    if let Some(e) = editor.error_for(key) {
-        ui.label(
-            RichText::new(e)
-                .color(Color32::from_rgb(210, 60, 50))
-                .small(),
-        );
-    }
-    let grid_id = ui.scope_id().with(("grid", key));
-    if ui.data(|d| d.get_temp::<bool>(grid_id).unwrap_or(false)) {
-        grid_ui(ui, editor, key, now);
-    }
 }
+
+const ERROR: Color32 = Color32::from_rgb(200, 40, 30);
+const NOTICE: Color32 = Color32::from_rgb(170, 110, 0);
 
 /// The matrix as a grid of numbers; + / − change the dimension the matrix's rows or columns
 /// stand for, so every other matrix follows.
@@ -106,15 +156,19 @@ fn grid_ui(ui: &mut egui::Ui, editor: &mut Editor, key: &str, now: f64) {
         return;
     };
     let mut changed = m.clone();
-    let name = ui.label(egui::RichText::new(format!("{key} entries")).small());
+    ui.label(egui::RichText::new(format!("{key} entries")).small());
     egui::Grid::new(("cells", key))
         .spacing([2.0, 2.0])
         .show(ui, |ui| {
             for (i, row) in changed.iter_mut().enumerate() {
                 for (j, v) in row.iter_mut().enumerate() {
-                    ui.add(egui::DragValue::new(v).speed(0.01).max_decimals(6))
-                        .on_hover_text(format!("{key}[{}, {}]", i + 1, j + 1))
-                        .labelled_by(name.id);
+                    let cell = format!("{key}[{}, {}]", i + 1, j + 1);
+                    let r = ui
+                        .add(egui::DragValue::new(v).speed(0.01).max_decimals(6))
+                        .on_hover_text(&cell);
+                    r.widget_info(|| {
+                        egui::WidgetInfo::labeled(egui::Role::SpinButton, true, &cell)
+                    });
                 }
                 ui.end_row();
             }
@@ -159,7 +213,14 @@ fn grid_ui(ui: &mut egui::Ui, editor: &mut Editor, key: &str, now: f64) {
     });
 }
 
-/// λ or γ: a logarithmic slider and an exact number; returns whether it was dragged.
+/// The bounds of the λ slider [1/s]: 2.7 decades over the slider's width, so a 40 px drag
+/// moves λ by less than a factor of 3 (the number box beside it takes any value).
+pub const LAMBDA_SLIDER: std::ops::RangeInclusive<f64> = 0.1..=50.0;
+/// The bounds of the γ slider [1/s].
+pub const GAMMA_SLIDER: std::ops::RangeInclusive<f64> = 0.005..=5.0;
+
+/// λ or γ: a logarithmic slider as wide as the panel allows and an exact number that commits
+/// on Enter; returns whether the value changed.
 fn rate_ui(
     ui: &mut egui::Ui,
     label: &str,
@@ -167,26 +228,44 @@ fn rate_ui(
     value: &mut f64,
     range: std::ops::RangeInclusive<f64>,
 ) -> bool {
-    ui.horizontal(|ui| {
-        let name = ui.label(label).on_hover_text(help);
-        let slider = ui
-            .add(
-                egui::Slider::new(value, range)
-                    .logarithmic(true)
-                    .show_value(false),
-            )
-            .on_hover_text(help)
-            .labelled_by(name.id);
-        let number = ui
-            .add(
-                egui::DragValue::new(value)
-                    .speed(0.01)
-                    .range(1e-6..=1e6)
-                    .max_decimals(6),
-            )
-            .on_hover_text(help)
-            .labelled_by(name.id);
-        slider.changed() || number.changed()
+    ui.push_id(("rate", label), |ui| {
+        ui.horizontal(|ui| {
+            let name = ui
+                .add_sized(
+                    [SYMBOL_WIDTH, ui.spacing().interact_size.y],
+                    egui::Label::new(label),
+                )
+                .on_hover_text(help);
+            let number_width = 70.0;
+            ui.spacing_mut().slider_width =
+                (ui.available_width() - number_width - 2.0 * ui.spacing().item_spacing.x)
+                    .clamp(80.0, 420.0);
+            let slider = ui
+                .add(
+                    egui::Slider::new(value, range)
+                        .logarithmic(true)
+                        .clamping(egui::SliderClamping::Edits)
+                        .show_value(false),
+                )
+                .on_hover_text(help)
+                .labelled_by(name.id);
+            let number = ui
+                .add_sized(
+                    [number_width, ui.spacing().interact_size.y],
+                    // Any positive value the core takes; the core's limits refuse the rest
+                    // with a message (a silent clamp would change the user's number).
+                    egui::DragValue::new(value)
+                        .speed(0.01)
+                        .range(1e-12..=1e12)
+                        .clamp_existing_to_range(false)
+                        .max_decimals(6)
+                        .update_while_editing(false),
+                )
+                .on_hover_text(help)
+                .labelled_by(name.id);
+            slider.changed() || number.changed()
+        })
+        .inner
     })
     .inner
 }
@@ -196,7 +275,7 @@ pub fn editor_ui(ui: &mut egui::Ui, editor: &mut Editor, now: f64) -> bool {
     let mut rates_changed = false;
     if let Some(n) = editor.notice.clone() {
         ui.horizontal_wrapped(|ui| {
-            ui.label(RichText::new(n).color(Color32::from_rgb(200, 140, 20)));
+            ui.label(RichText::new(n).color(NOTICE));
             if ui.small_button("ok").clicked() {
                 editor.notice = None;
             }
@@ -206,7 +285,12 @@ pub fn editor_ui(ui: &mut egui::Ui, editor: &mut Editor, now: f64) -> bool {
     ui.horizontal(|ui| {
         ui.label("name");
         if ui
-            .add(egui::TextEdit::singleline(&mut name).hint_text("scenario name"))
+            .add(
+                egui::TextEdit::singleline(&mut name)
+                    .id_salt("scenario-name")
+                    .desired_width(f32::INFINITY)
+                    .hint_text("scenario name"),
+            )
             .changed()
         {
             editor.modify("name", now, |s| s.name = Some(name.clone()));
@@ -215,7 +299,7 @@ pub fn editor_ui(ui: &mut egui::Ui, editor: &mut Editor, now: f64) -> bool {
 
     ui.heading("Sampling and decay");
     let mut lambda = editor.scenario.sampling.rate;
-    if rate_ui(ui, "λ", LAMBDA_HELP, &mut lambda, 0.05..=100.0) {
+    if rate_ui(ui, "λ", LAMBDA_HELP, &mut lambda, LAMBDA_SLIDER) {
         editor.modify("lambda", now, |s| s.sampling.rate = lambda);
         rates_changed = true;
     }
@@ -224,7 +308,7 @@ pub fn editor_ui(ui: &mut egui::Ui, editor: &mut Editor, now: f64) -> bool {
         margin: 1e-3,
     });
     let mut gamma = syn.decay_rate.unwrap_or(0.1);
-    if rate_ui(ui, "γ", GAMMA_HELP, &mut gamma, 0.001..=10.0) {
+    if rate_ui(ui, "γ", GAMMA_HELP, &mut gamma, GAMMA_SLIDER) {
         editor.modify("gamma", now, |s| {
             s.synthesis = Some(SynthesisSpec {
                 decay_rate: Some(gamma),
@@ -237,24 +321,26 @@ pub fn editor_ui(ui: &mut egui::Ui, editor: &mut Editor, now: f64) -> bool {
         .error_for("sampling.rate")
         .or_else(|| editor.error_for("synthesis.decay_rate"))
     {
-        ui.colored_label(Color32::from_rgb(210, 60, 50), e);
+        ui.add(egui::Label::new(RichText::new(e).color(ERROR)).wrap());
     }
 
     ui.heading("Plant and exosystem");
     let d = dims_of(&editor.scenario);
     let mut nd = d;
-    ui.horizontal(|ui| {
-        for (label, v, help) in [
-            ("n_p", &mut nd.n_p, "plant states"),
-            ("m", &mut nd.m, "inputs"),
-            ("p", &mut nd.p, "regulated outputs"),
-            ("q", &mut nd.q, "exosystem states"),
-        ] {
-            let name = ui.label(label).on_hover_text(help);
-            ui.add(egui::DragValue::new(v).range(1..=12))
-                .on_hover_text(help)
-                .labelled_by(name.id);
-        }
+    ui.push_id("dims", |ui| {
+        ui.horizontal_wrapped(|ui| {
+            for (label, v, help) in [
+                ("n_p", &mut nd.n_p, "plant states"),
+                ("m", &mut nd.m, "inputs"),
+                ("p", &mut nd.p, "regulated outputs"),
+                ("q", &mut nd.q, "exosystem states"),
+            ] {
+                let name = ui.label(label).on_hover_text(help);
+                ui.add(egui::DragValue::new(v).range(1..=12))
+                    .on_hover_text(help)
+                    .labelled_by(name.id);
+            }
+        });
     });
     if nd != d {
         editor.set_dims(nd, now);
@@ -264,82 +350,86 @@ pub fn editor_ui(ui: &mut egui::Ui, editor: &mut Editor, now: f64) -> bool {
     }
 
     ui.heading("Regulator");
-    let given = editor.scenario.internal_model.is_some();
-    let mut automatic = !given;
-    ui.horizontal(|ui| {
-        ui.radio_value(&mut automatic, false, "given").on_hover_text("internal model and stabilizer as in the scenario (e.g. the paper's printed ones)");
-        ui.radio_value(&mut automatic, true, "automatic").on_hover_text("internal model from S's minimal polynomial; stabilizer by shifted LQR with the decays below");
+    ui.push_id("regulator", |ui| {
+        let given = editor.scenario.internal_model.is_some();
+        let mut automatic = !given;
+        ui.horizontal(|ui| {
+            ui.radio_value(&mut automatic, false, "given").on_hover_text("internal model and stabilizer as in the scenario (e.g. the paper's printed ones)");
+            ui.radio_value(&mut automatic, true, "automatic").on_hover_text("internal model from S's minimal polynomial; stabilizer by shifted LQR with the decays below");
+        });
+        if automatic == given {
+            editor.set_automatic_regulator(automatic, now);
+        }
+        if automatic {
+            let ds = editor.scenario.design.clone().unwrap_or_default();
+            let (mut bc, mut bo) = (ds.control_decay, ds.estimation_decay);
+            let c1 = ui
+                .horizontal(|ui| {
+                    let name = ui
+                        .label("β_c")
+                        .on_hover_text("decay placed for A + B C_ζ (control), on ‖x‖");
+                    ui.add(
+                        egui::DragValue::new(&mut bc)
+                            .speed(0.01)
+                            .range(0.001..=100.0),
+                    )
+                    .labelled_by(name.id)
+                })
+                .inner
+                .changed();
+            let c2 = ui
+                .horizontal(|ui| {
+                    let name = ui
+                        .label("β_o")
+                        .on_hover_text("decay placed for A − B_ζ C (estimation), on ‖x‖");
+                    ui.add(
+                        egui::DragValue::new(&mut bo)
+                            .speed(0.01)
+                            .range(0.001..=100.0),
+                    )
+                    .labelled_by(name.id)
+                })
+                .inner
+                .changed();
+            if c1 || c2 {
+                editor.modify("design", now, |s| {
+                    let mut ds = s.design.clone().unwrap_or_default();
+                    ds.control_decay = bc;
+                    ds.estimation_decay = bo;
+                    s.design = Some(ds);
+                });
+            }
+        } else {
+            for key in REGULATOR_FIELDS {
+                matrix_field_ui(ui, editor, key, now);
+            }
+        }
     });
-    if automatic == given {
-        editor.set_automatic_regulator(automatic, now);
-    }
-    if automatic {
-        let ds = editor.scenario.design.clone().unwrap_or_default();
-        let (mut bc, mut bo) = (ds.control_decay, ds.estimation_decay);
-        let c1 = ui
-            .horizontal(|ui| {
-                let name = ui
-                    .label("β_c")
-                    .on_hover_text("decay placed for A + B C_ζ (control), on ‖x‖");
-                ui.add(
-                    egui::DragValue::new(&mut bc)
-                        .speed(0.01)
-                        .range(0.001..=100.0),
-                )
-                .labelled_by(name.id)
-            })
-            .inner
-            .changed();
-        let c2 = ui
-            .horizontal(|ui| {
-                let name = ui
-                    .label("β_o")
-                    .on_hover_text("decay placed for A − B_ζ C (estimation), on ‖x‖");
-                ui.add(
-                    egui::DragValue::new(&mut bo)
-                        .speed(0.01)
-                        .range(0.001..=100.0),
-                )
-                .labelled_by(name.id)
-            })
-            .inner
-            .changed();
-        if c1 || c2 {
-            editor.modify("design", now, |s| {
-                let mut ds = s.design.clone().unwrap_or_default();
-                ds.control_decay = bc;
-                ds.estimation_decay = bo;
-                s.design = Some(ds);
-            });
-        }
-    } else {
-        for key in REGULATOR_FIELDS {
-            matrix_field_ui(ui, editor, key, now);
-        }
-    }
-
     ui.heading("Observer");
-    if editor.scenario.observer.is_some() {
-        ui.label(
-            "given (Q, W): Verify checks it, Monte-Carlo uses it; Synthesize computes a new one",
-        );
-        for key in OBSERVER_FIELDS {
+    ui.push_id("observer", |ui| {
+        if editor.scenario.observer.is_some() {
+            ui.label(
+                "given (Q, W): Verify checks it, Monte-Carlo uses it; Synthesize computes a new one",
+            );
+            for key in OBSERVER_FIELDS {
+                matrix_field_ui(ui, editor, key, now);
+            }
+            if ui.button("use a synthesized observer instead").clicked() {
+                editor.clear_observer(now);
+            }
+        } else {
+            ui.label("synthesized from LMI (23) at (λ, γ)");
+        }
+    });
+    ui.heading("Monte-Carlo");
+    ui.push_id("simulation", |ui| {
+        simulation_ui(ui, editor, now);
+        for key in VECTOR_FIELDS {
             matrix_field_ui(ui, editor, key, now);
         }
-        if ui.button("use a synthesized observer instead").clicked() {
-            editor.clear_observer(now);
-        }
-    } else {
-        ui.label("synthesized from LMI (23) at (λ, γ)");
-    }
-
-    ui.heading("Monte-Carlo");
-    simulation_ui(ui, editor, now);
-    for key in VECTOR_FIELDS {
-        matrix_field_ui(ui, editor, key, now);
-    }
+    });
     if let Some(e) = editor.unplaced_error() {
-        ui.colored_label(Color32::from_rgb(210, 60, 50), e);
+        ui.add(egui::Label::new(RichText::new(e).color(ERROR)).wrap());
     }
     rates_changed
 }
@@ -402,7 +492,7 @@ fn simulation_ui(ui: &mut egui::Ui, editor: &mut Editor, now: f64) {
         "simulation.process.shape",
     ] {
         if let Some(e) = editor.error_for(key) {
-            ui.colored_label(Color32::from_rgb(210, 60, 50), e);
+            ui.add(egui::Label::new(RichText::new(e).color(ERROR)).wrap());
         }
     }
 }

@@ -244,9 +244,50 @@ pub fn share_link(fragment: &str) -> String {
     format!("#{fragment}")
 }
 
+/// Keeps the canvas's backing store at the screen's resolution (browser only). eframe sizes
+/// the canvas from the ResizeObserver's `devicePixelContentBoxSize`, which some browsers
+/// (headless Chromium among them) report in CSS pixels on a HiDPI screen: the canvas then
+/// has half the pixels it is shown with and every frame is upscaled, blurry. Checked every
+/// frame, it costs two DOM reads.
+pub fn keep_canvas_sharp() {
+    #[cfg(target_arch = "wasm32")]
+    {
+        use wasm_bindgen::JsCast as _;
+        let Some(window) = web_sys::window() else {
+            return;
+        };
+        let dpr = window.device_pixel_ratio();
+        let Some(canvas) = window
+            .document()
+            .and_then(|d| d.get_element_by_id("sporadic_canvas"))
+            .and_then(|e| e.dyn_into::<web_sys::HtmlCanvasElement>().ok())
+        else {
+            return;
+        };
+        let rect = canvas.get_bounding_client_rect();
+        let (w, h) = (
+            (rect.width() * dpr).round() as u32,
+            (rect.height() * dpr).round() as u32,
+        );
+        // Within a pixel is rounding; more is the quirk.
+        if w > 0 && h > 0 && (canvas.width().abs_diff(w) > 1 || canvas.height().abs_diff(h) > 1) {
+            canvas.set_width(w);
+            canvas.set_height(h);
+        }
+    }
+}
+
 /// Reports to the browser smoke test: a console line and `data-sporadic-<key>` on <body>.
 pub fn report_to_page(key: &str, value: &str) {
     log::info!("SPORADIC {key}: {value}");
+    set_page_attribute(key, value);
+}
+
+/// Sets `data-sporadic-<key>` on <body> without a console line (values that change often,
+/// like the layout report).
+pub fn set_page_attribute(key: &str, value: &str) {
+    #[cfg(not(target_arch = "wasm32"))]
+    let _ = (key, value);
     #[cfg(target_arch = "wasm32")]
     if let Some(body) = web_sys::window()
         .and_then(|w| w.document())

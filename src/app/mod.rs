@@ -1,190 +1,233 @@
-//! Application state and the top-level frame: menu, editor panel, status bar, and the plots
-//! and results in the centre. Jobs go to the [`Runner`]; nothing here computes.
+//! The app: its state in components, and the frame that draws them.
+//!
+//! - [`Settings`] persist (with the scenario, see `settings.rs`); everything else is
+//!   transient.
+//! - [`Editor`] owns the scenario being edited and its revision.
+//! - [`Jobs`] runs one job at a time on the runner (a thread, a Web Worker, or inline in
+//!   tests) with one waiting slot; [`Results`] keeps each answer stamped with the revision it
+//!   was computed on, so a stale result is a lookup.
+//! - [`Pipeline`] is Run all (what a first visit, a share link and R run).
+//! - [`Capture`] holds screenshot and export requests that complete on a later frame.
+//!
+//! Drawing never acts: panels return [`Command`]s, applied after the frame is drawn. Nothing
+//! here computes; the core does, through the runner.
 
+pub mod actions_ui;
+pub mod commands;
 pub mod editor;
 pub mod editor_ui;
+pub mod format;
 pub mod io;
+pub mod jobs;
+pub mod layout;
 pub mod matrix_text;
+pub mod menu_ui;
+pub mod pipeline;
 pub mod plots;
 pub mod presets;
 pub mod results;
+pub mod results_ui;
+pub mod settings;
+pub mod status_ui;
+pub mod welcome_ui;
 
-use serde::{Deserialize, Serialize};
 use sporadic_core::SimulationOverrides;
 use sporadic_core::job::{Job, JobOutput};
 use sporadic_core::scenario::Scenario;
 
-use crate::runner::{Runner, RunnerEvent};
+use crate::runner::{Request, Runner};
+pub use commands::{Action, Command};
 use editor::Editor;
+use jobs::{Jobs, Started, Ticket};
+use layout::{LayoutProbe, LayoutReport, Mode};
+use pipeline::Pipeline;
 use results::Results;
+pub use settings::{Persisted, Settings, Stored, Tab, Theme};
 
-/// Settings that persist with the scenario.
-#[derive(Clone, Debug, Serialize, Deserialize)]
-#[serde(default)]
-pub struct Settings {
-    /// Re-run a quick design and Monte-Carlo whenever λ or γ moves.
-    pub live: bool,
-    pub live_paths: usize,
-    pub curve_from: f64,
-    pub curve_to: f64,
-    pub curve_points: usize,
-    pub tab: Tab,
+/// Requests that complete on a later frame.
+struct Capture {
+    /// Collect the plotted series on the next frame and save them.
+    export_series: bool,
+    screenshot: bool,
+    shots: std::sync::mpsc::Receiver<std::sync::Arc<egui::ColorImage>>,
+    shot_sender: std::sync::mpsc::Sender<std::sync::Arc<egui::ColorImage>>,
 }
 
-impl Default for Settings {
+impl Default for Capture {
     fn default() -> Self {
+        let (shot_sender, shots) = std::sync::mpsc::channel();
         Self {
-            live: false,
-            live_paths: 60,
-            curve_from: 0.02,
-            curve_to: 0.12,
-            curve_points: 25,
-            tab: Tab::Plots,
+            export_series: false,
+            screenshot: false,
+            shots,
+            shot_sender,
         }
     }
 }
 
-#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
-pub enum Tab {
-    Plots,
-    Results,
+/// What the status line says.
+#[derive(Default)]
+pub struct Status {
+    pub error: Option<String>,
+    pub message: Option<String>,
 }
 
-/// What is saved across runs (eframe storage: a file natively, localStorage in the browser).
-#[derive(Serialize, Deserialize)]
-struct Persisted {
-    scenario: Scenario,
-    settings: Settings,
+impl Status {
+    fn report(&mut self, r: Result<String, String>) {
+        match r {
+            Ok(m) => self.message = Some(m),
+            Err(e) => self.error = Some(e),
+        }
+    }
 }
 
-/// The job the app is waiting for, for the status bar.
-struct Running {
-    what: &'static str,
-    progress: f32,
-    message: String,
-    live: bool,
+/// Transient state of a session.
+#[derive(Default)]
+struct Session {
+    status: Status,
+    files: io::FileInbox,
+    welcome_open: bool,
+    shortcuts_open: bool,
+    /// The preset last loaded (its notes apply while its observer is unchanged).
+    preset: Option<&'static str>,
+    /// Grid points a simulation sends back: what the widest plot can draw.
+    display_points: usize,
+    layout: LayoutReport,
+    /// The layout last reported to the page.
+    reported_layout: Option<LayoutReport>,
+    first_frame_reported: bool,
+    /// Put the keyboard in this matrix field on the next frame.
+    focus_field: Option<&'static str>,
 }
 
-/// Stages of the `#run=all` sequence the browser smoke test triggers.
-#[derive(Clone, Copy, Debug, PartialEq, Eq)]
-enum Smoke {
-    Check,
-    Synthesize,
-    Simulate,
+/// How the app starts: what storage held and what the URL (or command line) asks for.
+pub struct Startup {
+    pub stored: Stored,
+    pub fragment: Option<String>,
 }
 
 pub struct SporadicApp {
-    editor: Editor,
-    runner: Runner,
-    results: Results,
     settings: Settings,
-    running: Option<Running>,
-    /// The last job's error, shown until the next job.
-    error: Option<String>,
-    message: Option<String>,
-    files: io::FileInbox,
-    /// λ or γ moved while a live job ran: run again when it finishes.
-    live_dirty: bool,
-    smoke: Option<Smoke>,
-    /// Longest frame (CPU time) while a job ran, in ms.
-    max_busy_frame_ms: f32,
-    first_frame_done: bool,
-    screenshot_requested: bool,
-    shots: std::sync::mpsc::Receiver<std::sync::Arc<egui::ColorImage>>,
-    shot_sender: std::sync::mpsc::Sender<std::sync::Arc<egui::ColorImage>>,
-    /// A CSV export of the plotted series was asked for: collect them on the next frame.
-    export_series: bool,
-    /// Time spent in the last `ui` call (the app's own share of a frame), in ms.
-    last_ui_ms: f32,
-    /// Paths and horizon of the `run=all` Monte-Carlo.
-    smoke_paths: usize,
-    smoke_horizon: f64,
+    editor: Editor,
+    jobs: Jobs,
+    results: Results,
+    pipeline: Option<Pipeline>,
+    capture: Capture,
+    session: Session,
 }
 
 impl SporadicApp {
-    /// The app with persisted state if any, else the paper's Example 1; a URL fragment (share
-    /// link, `#preset=…&run=all`) wins over both.
-    pub fn new(cc: &eframe::CreationContext<'_>) -> Self {
-        let persisted: Option<Persisted> = cc
-            .storage
-            .and_then(|s| eframe::get_value(s, eframe::APP_KEY));
-        let (scenario, settings) = match persisted {
-            Some(p) if p.scenario.validate().is_ok() => (p.scenario, p.settings),
-            _ => (presets::example1(), Settings::default()),
+    /// The app as eframe starts it: stored state if usable, else the paper's Example 1; a URL
+    /// fragment (share link, `#preset=…&run=all`) or the desktop's `--preset` wins over both.
+    pub fn new(cc: &eframe::CreationContext<'_>, fragment: Option<String>) -> Self {
+        let startup = Startup {
+            stored: Persisted::read(cc.storage),
+            fragment: fragment.or_else(io::current_fragment),
         };
-        let mut app = Self::with_scenario(cc.egui_ctx.clone(), scenario, settings);
-        if let Some(fragment) = io::current_fragment() {
-            app.apply_fragment(&fragment);
+        Self::start(&cc.egui_ctx, Runner::new(cc.egui_ctx.clone()), startup)
+    }
+
+    /// The app over a given runner (tests pass an in-process back end). Whatever it opens
+    /// on, it runs it at once (check, design, Monte-Carlo) so no plot is empty on arrival;
+    /// the welcome card shows until dismissed once.
+    pub fn start(ctx: &egui::Context, runner: Runner, startup: Startup) -> Self {
+        install_symbol_fonts(ctx);
+        let mut problem = None;
+        let (scenario, settings) = match startup.stored {
+            Stored::Restored(s, settings) => (*s, settings),
+            Stored::Nothing => (presets::example1(), Settings::default()),
+            Stored::Unusable(why) => {
+                problem = Some(why);
+                (presets::example1(), Settings::default())
+            }
+        };
+        ctx.set_theme(settings.theme.preference());
+        if settings.zoom.is_finite() && (0.2..=5.0).contains(&settings.zoom) {
+            ctx.set_zoom_factor(settings.zoom);
+        }
+        let mut app = Self {
+            editor: Editor::new(scenario),
+            jobs: Jobs::new(runner),
+            results: Results::default(),
+            pipeline: None,
+            capture: Capture::default(),
+            session: Session {
+                welcome_open: !settings.welcome_seen,
+                display_points: 1200,
+                ..Default::default()
+            },
+            settings,
+        };
+        if app.editor.scenario == presets::example1() {
+            app.session.preset = Some("example1");
+        }
+        let run = match startup
+            .fragment
+            .as_deref()
+            .filter(|f| !f.trim_matches('#').is_empty())
+        {
+            Some(fragment) => app.apply_fragment(fragment),
+            None => Some(false),
+        };
+        let link_problem = app.session.status.error.take();
+        if let Some(report) = run {
+            app.run_all(report);
+        }
+        // Said after Run all started (a starting job clears the line).
+        let said: Vec<String> = problem.into_iter().chain(link_problem).collect();
+        if !said.is_empty() {
+            app.session.status.error = Some(said.join("; "));
         }
         app
     }
 
-    /// The app on a given scenario (tests, and `new`).
-    pub fn with_scenario(ctx: egui::Context, scenario: Scenario, settings: Settings) -> Self {
-        install_symbol_fonts(&ctx);
-        let (shot_sender, shots) = std::sync::mpsc::channel();
-        Self {
-            editor: Editor::new(scenario),
-            runner: Runner::new(ctx),
-            results: Results::default(),
-            settings,
-            running: None,
-            error: None,
-            message: None,
-            files: Default::default(),
-            live_dirty: false,
-            smoke: None,
-            max_busy_frame_ms: 0.0,
-            first_frame_done: false,
-            screenshot_requested: false,
-            shots,
-            shot_sender,
-            export_series: false,
-            last_ui_ms: 0.0,
-            smoke_paths: 64,
-            smoke_horizon: 10.0,
-        }
-    }
-
-    /// Applies a fragment-style request (`preset=…&run=all`) given outside the URL, e.g. by
-    /// the desktop binary's command line.
-    pub fn with_fragment(mut self, fragment: Option<&str>) -> Self {
-        if let Some(f) = fragment {
-            self.apply_fragment(f);
-        }
-        self
-    }
-
-    fn apply_fragment(&mut self, fragment: &str) {
+    /// Loads what a fragment names and applies its Monte-Carlo settings to the editor (so
+    /// the run is what the editor shows). Returns whether to run, and whether to report the
+    /// outcome to the page (`run=all`); None when a `run=all` link was broken (reported).
+    fn apply_fragment(&mut self, fragment: &str) -> Option<bool> {
         let request = io::parse_fragment(fragment);
         let mut problem = None;
         if let Some(json) = request.scenario_json {
             match Scenario::from_json(&json) {
-                Ok((s, _)) => self.editor.load(s),
+                Ok((s, _)) => self.load(s, None),
                 Err(e) => problem = Some(format!("share link: {e}")),
             }
         } else if request.has_scenario {
             problem =
                 Some("share link: the scenario in the link is not valid base64url JSON".into());
         }
-        if let Some(name) = request.preset {
-            match presets::by_key(&name) {
-                Some(s) => self.editor.load(s),
-                None => problem = Some(format!("unknown preset {name:?}")),
+        if let Some(name) = &request.preset {
+            match presets::LIST.iter().find(|(k, _)| k == name) {
+                Some((key, _)) => self.load_preset(key),
+                None => problem = Some(format!("share link: unknown preset {name:?}")),
             }
         }
-        if let Some(p) = problem {
-            if request.run_all {
-                io::report_to_page("smoke", &format!("error: {p}"));
+        if request.paths.is_some() || request.horizon.is_some() {
+            self.editor.modify("link", 0.0, |s| {
+                let sim = s.simulation.get_or_insert_with(Default::default);
+                if let Some(p) = request.paths {
+                    sim.paths = p;
+                }
+                if let Some(h) = request.horizon {
+                    sim.horizon = h;
+                }
+            });
+            if let Some(e) = self.editor.validation.as_ref() {
+                problem = Some(format!("share link: {e}"));
             }
-            self.error = Some(p);
-            return;
         }
-        if request.run_all {
-            self.smoke_paths = request.paths.unwrap_or(64);
-            self.smoke_horizon = request.horizon.unwrap_or(10.0);
-            self.smoke = Some(Smoke::Check);
-            self.start(Action::Check);
+        match problem {
+            Some(p) => {
+                if request.run_all {
+                    io::report_to_page("smoke", &format!("error: {p}"));
+                    self.session.status.error = Some(p);
+                    None
+                } else {
+                    self.session.status.error = Some(p);
+                    Some(false)
+                }
+            }
+            None => Some(request.run_all),
         }
     }
 
@@ -198,26 +241,157 @@ impl SporadicApp {
         &mut self.editor
     }
 
-    /// The results so far (tests).
     pub fn results(&self) -> &Results {
         &self.results
     }
 
-    /// The last job's error, if any (tests).
+    pub fn settings(&self) -> &Settings {
+        &self.settings
+    }
+
+    pub fn settings_mut(&mut self) -> &mut Settings {
+        &mut self.settings
+    }
+
+    pub fn status(&self) -> &Status {
+        &self.session.status
+    }
+
+    /// The last error, if any (tests).
     pub fn error(&self) -> Option<&str> {
-        self.error.as_deref()
+        self.session.status.error.as_deref()
     }
 
     pub fn is_busy(&self) -> bool {
-        self.running.is_some()
+        self.jobs.is_busy() || self.jobs.queued().is_some()
     }
 
-    /// Starts an action on the last valid scenario.
-    pub fn start(&mut self, action: Action) {
+    pub fn pipeline_running(&self) -> bool {
+        self.pipeline.is_some()
+    }
+
+    pub fn welcome_open(&self) -> bool {
+        self.session.welcome_open
+    }
+
+    /// The rectangles the last frame laid out (tests).
+    pub fn layout(&self) -> &LayoutReport {
+        &self.session.layout
+    }
+
+    /// What would be saved now (tests).
+    pub fn persisted(&self) -> Persisted {
+        Persisted::new(&self.editor.last_valid, &self.settings)
+    }
+
+    /// Applies a command, as the panels' commands are applied after each frame.
+    pub fn apply(&mut self, ctx: &egui::Context, command: Command) {
+        match command {
+            Command::Run(action) => self.run(action, false),
+            Command::RunAll => self.run_all(false),
+            Command::Cancel => {
+                self.pipeline = None;
+                if let Some(what) = self.jobs.cancel() {
+                    self.session.status.message = Some(format!("cancelled {what}"));
+                }
+            }
+            Command::LoadPreset(key) => self.load_preset(key),
+            Command::OpenFile => io::pick_file(&self.session.files),
+            Command::SaveScenario => {
+                let json = self.editor.last_valid.to_json_pretty();
+                self.session.status.report(io::save_bytes(
+                    "scenario.json",
+                    "application/json",
+                    json.as_bytes(),
+                ));
+            }
+            Command::CopyShareLink => {
+                let fragment = io::share_fragment(
+                    &serde_json::to_string(&self.editor.last_valid).unwrap_or_default(),
+                );
+                io::set_fragment(&fragment);
+                ctx.copy_text(io::share_link(&fragment));
+                self.session.status.message = Some("share link copied".into());
+            }
+            Command::ExportPlottedSeries => {
+                self.capture.export_series = true;
+                ctx.request_repaint();
+            }
+            Command::ExportSimulation => {
+                if self.results.simulation.is_some() {
+                    self.jobs.export();
+                    self.session.status.message = Some("preparing the full-resolution CSV…".into());
+                } else {
+                    self.session.status.error = Some("no Monte-Carlo to export yet".into());
+                }
+            }
+            Command::Screenshot => self.capture.screenshot = true,
+            Command::Undo => self.editor.undo(),
+            Command::Redo => self.editor.redo(),
+            Command::ResetLayout => {
+                layout::reset(ctx);
+                ctx.set_zoom_factor(1.0);
+                self.session.status.message = Some("layout reset".into());
+            }
+            Command::SetTheme(theme) => {
+                self.settings.theme = theme;
+                ctx.set_theme(theme.preference());
+            }
+            Command::ShowWelcome(open) => {
+                self.session.welcome_open = open;
+                if !open {
+                    self.settings.welcome_seen = true;
+                }
+            }
+            Command::ShowShortcuts(open) => self.session.shortcuts_open = open,
+            Command::EditMatrices => {
+                self.session.welcome_open = false;
+                self.settings.welcome_seen = true;
+                self.session.focus_field = Some("plant.A");
+                if layout::mode(ctx) == Mode::Narrow {
+                    self.settings.tab = Tab::Scenario;
+                }
+            }
+            Command::ShowTab(tab) => self.settings.tab = tab,
+            Command::DismissError => self.session.status.error = None,
+        }
+    }
+
+    /// Replaces the scenario (preset, file, link): results of the old one are cleared.
+    fn load(&mut self, scenario: Scenario, preset: Option<&'static str>) {
+        self.editor.load(scenario);
+        self.results = Results::default();
+        self.pipeline = None;
+        self.session.preset = preset;
+    }
+
+    fn load_preset(&mut self, key: &str) {
+        let Some((key, _)) = presets::LIST.iter().find(|(k, _)| *k == key) else {
+            return;
+        };
+        if let Some(s) = presets::by_key(key) {
+            self.load(s, Some(key));
+        }
+    }
+
+    /// Starts Run all on the last valid scenario.
+    fn run_all(&mut self, report: bool) {
+        let mut p = Pipeline::new(self.editor.last_valid.observer.is_some());
+        p.report = report;
+        let first = p.action();
+        self.pipeline = Some(p);
+        self.run(first, true);
+    }
+
+    /// The job an action stands for, on the last valid scenario.
+    fn job_for(&self, action: Action) -> (Job, String) {
         let s = self.editor.last_valid.clone();
+        let lambda = crate::app::format::short(s.sampling.rate);
         let gamma = s.synthesis.as_ref().and_then(|x| x.decay_rate);
-        let (job, what) = match action {
-            Action::Check => (Job::Check { scenario: s }, "check"),
+        let gamma_text = gamma.map_or("—".into(), format::short);
+        let paths = s.simulation.as_ref().map_or(0, |x| x.paths);
+        match action {
+            Action::Check => (Job::Check { scenario: s }, "check".into()),
             Action::Synthesize => {
                 let mut s = s;
                 s.observer = None;
@@ -227,7 +401,7 @@ impl SporadicApp {
                         sampling_rate: None,
                         decay_rate: gamma,
                     },
-                    "synthesis",
+                    format!("synthesis at λ = {lambda}, γ = {gamma_text}"),
                 )
             }
             Action::MaxDecay => (
@@ -235,14 +409,14 @@ impl SporadicApp {
                     scenario: s,
                     sampling_rate: None,
                 },
-                "γ_max(λ)",
+                format!("γ_max at λ = {lambda}"),
             ),
             Action::MinRate => (
                 Job::MinRate {
                     scenario: s,
                     decay_rate: gamma.unwrap_or(0.1),
                 },
-                "λ_min(γ)",
+                format!("λ_min for γ = {gamma_text}"),
             ),
             Action::Curve => (
                 Job::Curve {
@@ -252,15 +426,18 @@ impl SporadicApp {
                     points: self.settings.curve_points,
                     threads: None,
                 },
-                "λ(γ) curve",
+                format!("λ(γ) curve ({} points)", self.settings.curve_points),
             ),
-            Action::Verify => (Job::Verify { scenario: s }, "verification"),
+            Action::Verify => (
+                Job::Verify { scenario: s },
+                format!("verification at λ = {lambda}"),
+            ),
             Action::Simulate => (
                 Job::Simulate {
                     scenario: s,
                     overrides: SimulationOverrides::default(),
                 },
-                "Monte-Carlo",
+                format!("Monte-Carlo ({paths} paths) at λ = {lambda}"),
             ),
             Action::Live => {
                 let overrides = SimulationOverrides {
@@ -273,567 +450,457 @@ impl SporadicApp {
                         scenario: s,
                         overrides,
                     },
-                    "live design + Monte-Carlo",
+                    format!("live step at λ = {lambda}, γ = {gamma_text}"),
                 )
             }
+        }
+    }
+
+    /// Starts an action now, or after the running job (the status line says which).
+    fn run(&mut self, action: Action, from_pipeline: bool) {
+        if action == Action::Verify && self.editor.last_valid.observer.is_none() {
+            self.session.status.error =
+                Some("Verify needs a given observer (Q, W) in the scenario".into());
+            return;
+        }
+        let (job, label) = self.job_for(action);
+        let display = matches!(job, Job::Simulate { .. }).then_some(self.session.display_points);
+        let ticket = Ticket {
+            action,
+            revision: self.editor.revision(),
+            label,
+            from_pipeline,
         };
-        self.error = None;
-        self.runner.submit(job);
-        self.running = Some(Running {
-            what,
-            progress: 0.0,
-            message: String::new(),
-            live: action == Action::Live,
-        });
-    }
-
-    fn cancel(&mut self) {
-        self.runner.cancel();
-        self.running = None;
-        self.smoke = None;
-        self.live_dirty = false;
-        self.message = Some("cancelled".into());
-    }
-
-    fn handle_events(&mut self) {
-        for event in self.runner.poll() {
-            match event {
-                RunnerEvent::Progress { progress, .. } => {
-                    if let Some(r) = self.running.as_mut() {
-                        r.progress = progress.fraction as f32;
-                        r.message = progress.message;
-                    }
+        if !from_pipeline || action == Action::Check {
+            self.session.status.error = None;
+        }
+        match self.jobs.start(ticket, Request { job, display }) {
+            Started::Now => {}
+            Started::Queued { notice, replaced } => {
+                if replaced.as_ref().is_some_and(|t| t.from_pipeline) && !from_pipeline {
+                    self.pipeline = None;
                 }
-                RunnerEvent::Done { outcome, .. } => {
-                    let live = self.running.as_ref().is_some_and(|r| r.live);
-                    self.running = None;
-                    match *outcome {
-                        Ok(output) => {
-                            self.store(output);
-                            self.advance_smoke();
+                if action != Action::Live {
+                    self.session.status.message = Some(notice);
+                }
+            }
+        }
+    }
+
+    /// Applies what the runner reported since the last frame.
+    fn poll_jobs(&mut self) {
+        let polled = self.jobs.poll();
+        for csv in polled.exports {
+            match csv {
+                Ok(csv) => self.session.status.report(io::save_bytes(
+                    "sporadic-monte-carlo.csv",
+                    "text/csv",
+                    csv.as_bytes(),
+                )),
+                Err(e) => self.session.status.error = Some(format!("export: {e}")),
+            }
+        }
+        for finished in polled.finished {
+            let ticket = finished.ticket;
+            let in_pipeline = ticket.from_pipeline && self.pipeline.is_some();
+            match finished.outcome {
+                Ok(output) => {
+                    let next = if in_pipeline {
+                        self.pipeline.as_mut().and_then(|p| p.advance(&output))
+                    } else {
+                        None
+                    };
+                    let blocked = in_pipeline
+                        && next.is_none()
+                        && !matches!(output, JobOutput::Simulation(_));
+                    self.session.status.message = Some(format!(
+                        "{}: done in {}",
+                        ticket.label,
+                        format::seconds(finished.seconds)
+                    ));
+                    io::report_to_page(
+                        "last-job",
+                        &format!("{} {:.0} ms", ticket.label, finished.seconds * 1e3),
+                    );
+                    self.results
+                        .store(output, ticket.revision, ticket.label.clone());
+                    match next {
+                        Some(action) => self.run(action, true),
+                        None if in_pipeline => {
+                            let p = self.pipeline.take();
+                            if blocked {
+                                self.session.status.error = Some(format!(
+                                    "Run all stopped after {}: nothing to simulate",
+                                    ticket.label
+                                ));
+                            }
+                            if p.is_some_and(|p| p.report) {
+                                io::report_to_page("smoke", &self.summary(blocked));
+                            }
                         }
-                        Err(e) => self.fail(format!("{e}")),
-                    }
-                    if live && std::mem::take(&mut self.live_dirty) && self.settings.live {
-                        self.start(Action::Live);
+                        None => {}
                     }
                 }
-                RunnerEvent::Failed { message, .. } => {
-                    self.running = None;
-                    self.live_dirty = false;
-                    self.fail(message);
+                Err(message) => {
+                    self.session.status.error = Some(format!("{}: {message}", ticket.label));
+                    if in_pipeline
+                        && let Some(p) = self.pipeline.take()
+                        && p.report
+                    {
+                        io::report_to_page("smoke", &format!("error: {message}"));
+                    }
                 }
             }
         }
     }
 
-    fn fail(&mut self, message: String) {
-        if self.smoke.take().is_some() {
-            io::report_to_page("smoke", &format!("error: {message}"));
-        }
-        self.error = Some(message);
-    }
-
-    fn store(&mut self, output: JobOutput) {
-        let r = &mut self.results;
-        match output {
-            JobOutput::Check(c) => r.check = Some(*c),
-            JobOutput::Synthesis(s) => r.synthesis = Some(*s),
-            JobOutput::MaxDecay(m) => r.max_decay = Some(*m),
-            JobOutput::MinRate(m) => r.min_rate = Some(*m),
-            JobOutput::Curve(c) => r.curve = Some(*c),
-            JobOutput::Verify(v) => r.verify = Some(*v),
-            JobOutput::Simulation(s) => r.simulation = Some(*s),
-        }
-    }
-
-    fn advance_smoke(&mut self) {
-        let Some(stage) = self.smoke else { return };
-        match stage {
-            Smoke::Check => {
-                self.smoke = Some(Smoke::Synthesize);
-                self.start(Action::Synthesize);
-            }
-            Smoke::Synthesize => {
-                self.smoke = Some(Smoke::Simulate);
-                let s = self.editor.last_valid.clone();
-                let overrides = SimulationOverrides {
-                    paths: Some(self.smoke_paths),
-                    horizon: Some(self.smoke_horizon),
-                    ..Default::default()
-                };
-                self.runner.submit(Job::Simulate {
-                    scenario: s,
-                    overrides,
-                });
-                self.running = Some(Running {
-                    what: "Monte-Carlo",
-                    progress: 0.0,
-                    message: String::new(),
-                    live: false,
-                });
-            }
-            Smoke::Simulate => {
-                self.smoke = None;
-                let syn = self.results.synthesis.as_ref();
-                let sim = self.results.simulation.as_ref();
-                let summary = format!(
-                    "ok: synthesis feasible={} ms_decay_rate={:.4}; simulation paths={} max_gap={:.2}; max frame during jobs {:.1} ms",
-                    syn.is_some_and(|s| s.feasible),
-                    syn.and_then(|s| s.ms_decay_rate).unwrap_or(f64::NAN),
-                    sim.map_or(0, |s| s.paths),
-                    sim.map_or(f64::NAN, |s| s.max_gap),
-                    self.max_busy_frame_ms
-                );
-                io::report_to_page("smoke", &summary);
-            }
-        }
+    /// What Run all produced, for the browser test.
+    fn summary(&self, blocked: bool) -> String {
+        let syn = self.results.synthesis.as_ref().map(|s| &s.report);
+        let ver = self.results.verify.as_ref().map(|v| &v.report);
+        let sim = self.results.simulation.as_ref().map(|s| &s.report);
+        let design = match (syn, ver) {
+            (_, Some(v)) => format!(
+                "verify mean_square_stable={} ms_decay_rate={:.4}",
+                v.mean_square_stable, v.ms_decay_rate
+            ),
+            (Some(s), None) => format!(
+                "synthesis feasible={} ms_decay_rate={:.4}",
+                s.feasible,
+                s.ms_decay_rate.unwrap_or(f64::NAN)
+            ),
+            (None, None) => "no design".into(),
+        };
+        format!(
+            "{}: {design}; simulation paths={} horizon={} max_gap={:.2}",
+            if blocked { "blocked" } else { "ok" },
+            sim.map_or(0, |s| s.paths),
+            sim.map_or(f64::NAN, |s| s.horizon),
+            sim.map_or(f64::NAN, |s| s.max_gap),
+        )
     }
 
     fn take_files(&mut self, ctx: &egui::Context) {
-        let mut files = io::drain(&self.files);
-        // Drag and drop: read natively now, in the browser asynchronously (into `files`).
         for f in ctx.input(|i| i.raw.dropped_files.clone()) {
-            io::read_dropped(f, &self.files);
+            io::read_dropped(f, &self.session.files);
         }
-        files.extend(io::drain(&self.files));
-        for (name, text) in files {
+        for (name, text) in io::drain(&self.session.files) {
             // The readers mark a failure with a leading NUL (no scenario starts with one).
             if let Some(problem) = text.strip_prefix('\u{0}') {
-                self.error = Some(format!("{name}: {problem}"));
+                self.session.status.error = Some(format!("{name}: {problem}"));
                 continue;
             }
             match Scenario::from_json(&text) {
                 Ok((s, _)) => {
-                    self.editor.load(s);
-                    self.message = Some(format!("loaded {name}"));
+                    self.load(s, None);
+                    self.session.status.message = Some(format!("loaded {name}"));
+                    self.run_all(false);
                 }
-                Err(e) => self.error = Some(format!("{name}: {e}")),
+                Err(e) => self.session.status.error = Some(format!("{name}: {e}")),
             }
         }
     }
 
     fn take_screenshots(&mut self) {
-        while let Ok(img) = self.shots.try_recv() {
-            match io::png(&img).and_then(|b| io::save_bytes("sporadic.png", "image/png", &b)) {
-                Ok(m) => self.message = Some(m),
-                Err(e) => self.error = Some(e),
-            }
+        while let Ok(img) = self.capture.shots.try_recv() {
+            self.session.status.report(
+                io::png(&img).and_then(|b| io::save_bytes("sporadic.png", "image/png", &b)),
+            );
         }
     }
 
-    fn menu_ui(&mut self, ui: &mut egui::Ui) {
-        egui::MenuBar::new().ui(ui, |ui| {
-            ui.menu_button("File", |ui| {
-                if ui.button("Open scenario…").clicked() {
-                    io::pick_file(&self.files);
-                    ui.close();
-                }
-                if ui.button("Save scenario…").clicked() {
-                    let json = self.editor.last_valid.to_json_pretty();
-                    self.report(io::save_bytes(
-                        "scenario.json",
-                        "application/json",
-                        json.as_bytes(),
-                    ));
-                    ui.close();
-                }
-                if ui
-                    .button("Copy share link")
-                    .on_hover_text("a link whose fragment carries the scenario")
-                    .clicked()
+    /// Single keys (when no text field has the keyboard) and the menus' shortcuts.
+    fn keyboard(&self, ctx: &egui::Context, commands: &mut Vec<Command>) {
+        use commands::shortcuts;
+        let typing = ctx.memory(|m| m.focused().is_some());
+        ctx.input_mut(|i| {
+            if i.consume_shortcut(&shortcuts::OPEN) {
+                commands.push(Command::OpenFile);
+            }
+            if typing {
+                return;
+            }
+            if i.consume_shortcut(&shortcuts::REDO) || i.consume_shortcut(&shortcuts::REDO_Y) {
+                commands.push(Command::Redo);
+            } else if i.consume_shortcut(&shortcuts::UNDO) {
+                commands.push(Command::Undo);
+            }
+            if i.consume_shortcut(&shortcuts::CANCEL) {
+                commands.push(Command::Cancel);
+            }
+            if i.consume_shortcut(&shortcuts::RUN_ALL) {
+                commands.push(Command::RunAll);
+            }
+            for action in Action::BUTTONS {
+                if let Some(key) = action.key()
+                    && i.consume_key(egui::Modifiers::NONE, key)
                 {
-                    let fragment = io::share_fragment(
-                        &serde_json::to_string(&self.editor.last_valid).unwrap_or_default(),
-                    );
-                    io::set_fragment(&fragment);
-                    ui.ctx().copy_text(io::share_link(&fragment));
-                    self.message = Some("share link copied".into());
-                    ui.close();
+                    commands.push(Command::Run(action));
                 }
-                if ui.button("Export plotted series (CSV)…").clicked() {
-                    // Collected while the plots draw on the next frame, then written.
-                    self.export_series = true;
-                    ui.ctx().request_repaint();
-                    ui.close();
-                }
-                if ui.button("Save screenshot (PNG)…").clicked() {
-                    self.screenshot_requested = true;
-                    ui.close();
-                }
-            });
-            ui.menu_button("Edit", |ui| {
-                if ui
-                    .add_enabled(self.editor.can_undo(), egui::Button::new("Undo"))
-                    .clicked()
-                {
-                    self.editor.undo();
-                }
-                if ui
-                    .add_enabled(self.editor.can_redo(), egui::Button::new("Redo"))
-                    .clicked()
-                {
-                    self.editor.redo();
-                }
-            });
-            ui.menu_button("Presets", |ui| {
-                for (key, title) in presets::LIST {
-                    if ui.button(*title).clicked() {
-                        if let Some(s) = presets::by_key(key) {
-                            self.editor.load(s);
-                            self.results = Results::default();
-                        }
-                        ui.close();
-                    }
-                }
-            });
-            ui.menu_button("View", |ui| {
-                egui::widgets::global_theme_preference_buttons(ui);
-            });
-            ui.separator();
-            ui.label(
-                egui::RichText::new("Sporadic — output regulation under Poisson sampling").strong(),
-            );
+            }
         });
     }
 
-    fn report(&mut self, r: Result<String, String>) {
-        match r {
-            Ok(m) => self.message = Some(m),
-            Err(e) => self.error = Some(e),
+    fn central_ui(
+        &mut self,
+        ui: &mut egui::Ui,
+        mode: Mode,
+        commands: &mut Vec<Command>,
+        sink: &mut plots::SeriesSink,
+        probe: &mut LayoutProbe,
+        rates_changed: &mut bool,
+    ) {
+        let tabs: &[(Tab, &str)] = match mode {
+            Mode::Narrow => &[
+                (Tab::Scenario, "Scenario"),
+                (Tab::Plots, "Plots"),
+                (Tab::Results, "Results"),
+            ],
+            Mode::Wide => &[(Tab::Plots, "Plots"), (Tab::Results, "Results")],
+        };
+        if mode == Mode::Wide && self.settings.tab == Tab::Scenario {
+            self.settings.tab = Tab::Plots;
         }
-    }
-
-    fn actions_ui(&mut self, ui: &mut egui::Ui) {
-        let valid = self.editor.is_valid();
         ui.horizontal_wrapped(|ui| {
-            let act =
-                |ui: &mut egui::Ui, label: &str, help: &str, action: Action, enabled: bool| {
-                    if ui
-                        .add_enabled(enabled, egui::Button::new(label))
-                        .on_hover_text(help)
-                        .clicked()
-                    {
-                        Some(action)
-                    } else {
-                        None
-                    }
-                };
-            let has_observer = self.editor.last_valid.observer.is_some();
-            let chosen = [
-                act(
-                    ui,
-                    "Check",
-                    "assumptions, regulator equations, regulator and 𝔄_c",
-                    Action::Check,
-                    true,
-                ),
-                act(
-                    ui,
-                    "Synthesize",
-                    "Q, W from LMI (23) at (λ, γ), verified by the exact rate",
-                    Action::Synthesize,
-                    true,
-                ),
-                act(
-                    ui,
-                    "Max γ",
-                    "largest certified γ at λ",
-                    Action::MaxDecay,
-                    true,
-                ),
-                act(
-                    ui,
-                    "Min λ",
-                    "smallest certified λ for γ",
-                    Action::MinRate,
-                    true,
-                ),
-                act(
-                    ui,
-                    "λ(γ) curve",
-                    "λ_min over a γ grid, with the bound every design obeys",
-                    Action::Curve,
-                    true,
-                ),
-                act(
-                    ui,
-                    "Verify",
-                    "exact mean-square verdict for the given (Q, W)",
-                    Action::Verify,
-                    has_observer,
-                ),
-                act(
-                    ui,
-                    "Monte-Carlo",
-                    "simulate paths exactly; the observer is the given one or a synthesized one",
-                    Action::Simulate,
-                    true,
-                ),
-            ];
-            if let Some(a) = chosen.into_iter().flatten().next() {
-                self.start(a);
-            }
-        });
-        if !valid {
-            ui.label(
-                egui::RichText::new("the scenario has errors: jobs run on the last valid one")
-                    .small(),
-            );
-        }
-        ui.horizontal(|ui| {
-            let live = ui.checkbox(&mut self.settings.live, "live").on_hover_text(
-                "while λ or γ moves: re-synthesize, re-verify and run a small Monte-Carlo",
-            );
-            ui.add(
-                egui::DragValue::new(&mut self.settings.live_paths)
-                    .range(4..=2000)
-                    .suffix(" paths"),
-            )
-            .labelled_by(live.id);
-        });
-        ui.horizontal(|ui| {
-            let name = ui.label("curve γ ∈");
-            ui.add(
-                egui::DragValue::new(&mut self.settings.curve_from)
-                    .speed(0.005)
-                    .range(1e-4..=100.0),
-            )
-            .labelled_by(name.id);
-            ui.add(
-                egui::DragValue::new(&mut self.settings.curve_to)
-                    .speed(0.005)
-                    .range(1e-4..=100.0),
-            )
-            .labelled_by(name.id);
-            ui.add(
-                egui::DragValue::new(&mut self.settings.curve_points)
-                    .range(1..=400)
-                    .suffix(" pts"),
-            )
-            .labelled_by(name.id);
-        });
-    }
-
-    fn status_ui(&mut self, ui: &mut egui::Ui, frame_ms: f32) {
-        ui.horizontal(|ui| {
-            let mut cancel = false;
-            if let Some(r) = &self.running {
-                ui.add(
-                    egui::ProgressBar::new(r.progress)
-                        .desired_width(220.0)
-                        .text(format!("{}: {}", r.what, r.message))
-                        .animate(true),
-                );
-                cancel = ui.button("Cancel").clicked();
-            } else if let Some(e) = &self.error {
-                ui.colored_label(egui::Color32::from_rgb(210, 60, 50), format!("error: {e}"));
-                if ui.small_button("dismiss").clicked() {
-                    self.error = None;
+            for (tab, label) in tabs {
+                if ui
+                    .selectable_label(self.settings.tab == *tab, *label)
+                    .clicked()
+                {
+                    commands.push(Command::ShowTab(*tab));
                 }
-            } else if let Some(m) = &self.message {
-                ui.label(m);
-            } else if !self.runner.ready() {
-                ui.label("starting the worker…");
-            } else {
-                ui.label("ready");
             }
-            if cancel {
-                self.cancel();
+            if mode == Mode::Narrow && ui.button("▶ Run all").clicked() {
+                commands.push(Command::RunAll);
             }
-            ui.with_layout(egui::Layout::right_to_left(egui::Align::Center), |ui| {
-                ui.label(
-                    egui::RichText::new(format!(
-                        "frame {frame_ms:.1} ms (max while busy {:.1} ms)",
-                        self.max_busy_frame_ms
-                    ))
-                    .small(),
-                );
-            });
-        });
-    }
-
-    fn central_ui(&mut self, ui: &mut egui::Ui, series: &mut plots::SeriesSink) {
-        ui.horizontal(|ui| {
-            ui.selectable_value(&mut self.settings.tab, Tab::Plots, "Plots");
-            ui.selectable_value(&mut self.settings.tab, Tab::Results, "Results");
         });
         ui.separator();
-        egui::ScrollArea::vertical().auto_shrink([false, false]).show(ui, |ui| match self.settings.tab {
-            Tab::Results => results::results_ui(ui, &self.results),
-            Tab::Plots => {
-                let h = 230.0;
-                if let Some(sim) = &self.results.simulation {
-                    ui.strong("Regulated error e_p: paths, Monte-Carlo mean and 5–95 % band, exact mean")
-                        .on_hover_text("e_p = y_p − y_w; the exact mean solves a linear ODE (Poisson sampling)");
-                    plots::e_p_plot_ui(ui, sim, h, series);
-                    ui.strong("y_p against y_w for one path: samples in green, the unmeasured part dashed");
-                    plots::tracking_plot_ui(ui, sim, h, series);
-                    ui.strong("Second moment of the estimation error E‖χ̃‖² (log): Monte-Carlo, exact, LMI certificate bound");
-                    plots::second_moment_plot_ui(ui, sim, h, series);
-                    ui.columns(2, |cols| {
-                        cols[0].strong("Inter-sample gaps");
-                        plots::gaps_plot_ui(&mut cols[0], sim, h, series);
-                        cols[1].strong("Control input u and plant states of one path");
-                        plots::input_states_plot_ui(&mut cols[1], sim, h, series);
-                    });
-                } else {
-                    ui.label("Run a Monte-Carlo (or turn on live mode) to see the paths.");
+        let tab = self.settings.tab;
+        let scroll = egui::ScrollArea::vertical()
+            .id_salt(("central", tab_salt(tab)))
+            .auto_shrink([false, false])
+            .show(ui, |ui| match tab {
+                Tab::Scenario => {
+                    self.actions_ui(ui, commands);
+                    ui.separator();
+                    *rates_changed |= self.editor_ui(ui);
                 }
-                if let Some(curve) = &self.results.curve {
-                    let s = &self.editor.last_valid;
-                    let current = (s.synthesis.as_ref().and_then(|x| x.decay_rate).unwrap_or(0.0), s.sampling.rate);
-                    ui.strong("λ(γ): LMI minimum sampling rate, the bound for every design, the exact rate of each design");
-                    plots::curve_plot_ui(ui, curve, current, h + 40.0, series);
+                Tab::Results => {
+                    results_ui::results_ui(ui, &self.results, self.editor.revision(), probe)
                 }
-            }
-        });
+                Tab::Plots => {
+                    let mut pc = plots::PlotCtx {
+                        height: plot_height(ui, mode),
+                        drag: mode == Mode::Wide,
+                        sink,
+                        probe,
+                    };
+                    results_ui::plots_page_ui(
+                        ui,
+                        &self.results,
+                        &self.editor,
+                        self.session.preset,
+                        &mut pc,
+                    );
+                }
+            });
+        probe.record(ui, "central-scroll", scroll.inner_rect);
+    }
+
+    fn actions_ui(&mut self, ui: &mut egui::Ui, commands: &mut Vec<Command>) {
+        let view = actions_ui::ActionsView {
+            valid: self.editor.is_valid(),
+            has_observer: self.editor.last_valid.observer.is_some(),
+            busy: self.jobs.is_busy(),
+        };
+        actions_ui::actions_ui(ui, &view, &mut self.settings, commands);
+    }
+
+    fn editor_ui(&mut self, ui: &mut egui::Ui) -> bool {
+        let now = ui.input(|i| i.time);
+        if let Some(key) = self.session.focus_field.take() {
+            editor_ui::request_focus(ui.ctx(), key);
+        }
+        editor_ui::editor_ui(ui, &mut self.editor, now)
     }
 }
 
-/// Adds the bundled symbol fonts (subsets of DejaVu, scripts/make_symbol_fonts.py) after
-/// egui's own, so ∈ ‖ χ̃ ⪰ 𝔄 and the arrows render everywhere, whatever the system's fonts.
+fn tab_salt(tab: Tab) -> &'static str {
+    match tab {
+        Tab::Scenario => "scenario",
+        Tab::Plots => "plots",
+        Tab::Results => "results",
+    }
+}
+
+/// A full-width plot's height: about a third of the window, within reason.
+fn plot_height(ui: &egui::Ui, mode: Mode) -> f32 {
+    let h = ui.ctx().content_rect().height();
+    match mode {
+        Mode::Wide => (h * 0.32).clamp(170.0, 300.0),
+        Mode::Narrow => (h * 0.3).clamp(170.0, 260.0),
+    }
+}
+
+/// Adds the bundled symbol fonts (subsets of DejaVu, scripts/make_symbol_fonts.py). The sans
+/// subset goes first: a combining mark is drawn from its base letter's font, so χ̃ keeps its
+/// tilde only when χ and U+0303 come from the same font (egui's default font has χ but no
+/// combining tilde, and the tilde was dropped). The subset holds no ASCII, so Latin text
+/// keeps egui's font.
 fn install_symbol_fonts(ctx: &egui::Context) {
     use egui::epaint::text::{FontInsert, FontPriority, InsertFontFamily};
-    let fonts: [(&str, &'static [u8]); 2] = [
+    let fonts: [(&str, &'static [u8], FontPriority); 2] = [
         (
             "sporadic-symbols-sans",
             include_bytes!("../../assets/fonts/symbols-sans.ttf"),
+            FontPriority::Highest,
         ),
         (
             "sporadic-symbols-math",
             include_bytes!("../../assets/fonts/symbols-math.ttf"),
+            FontPriority::Lowest,
         ),
     ];
-    for (name, bytes) in fonts {
+    for (name, bytes, priority) in fonts {
         ctx.add_font(FontInsert {
             name: name.into(),
             data: egui::FontData::from_static(bytes),
             families: [egui::FontFamily::Proportional, egui::FontFamily::Monospace]
                 .into_iter()
-                .map(|family| InsertFontFamily {
-                    family,
-                    priority: FontPriority::Lowest,
-                })
+                .map(|family| InsertFontFamily { family, priority })
                 .collect(),
         });
     }
 }
 
-/// The things a user can ask for.
-#[derive(Clone, Copy, Debug, PartialEq, Eq)]
-pub enum Action {
-    Check,
-    Synthesize,
-    MaxDecay,
-    MinRate,
-    Curve,
-    Verify,
-    Simulate,
-    Live,
-}
-
 impl eframe::App for SporadicApp {
-    fn ui(&mut self, ui: &mut egui::Ui, frame: &mut eframe::Frame) {
-        let started = web_time::Instant::now();
+    fn ui(&mut self, ui: &mut egui::Ui, _frame: &mut eframe::Frame) {
         let ctx = ui.ctx().clone();
-        let frame_ms = frame.info().cpu_usage.unwrap_or(0.0) * 1e3;
-        // The first seconds include the one-off start-up (font atlas, shader compilation).
-        if self.running.is_some() && ctx.input(|i| i.time) > 3.0 {
-            self.max_busy_frame_ms = self.max_busy_frame_ms.max(frame_ms);
-            if frame_ms > 33.0 {
-                log::info!(
-                    "slow frame while busy: {frame_ms:.1} ms (ui {:.1} ms)",
-                    self.last_ui_ms
-                );
-            }
-        }
-        if !self.first_frame_done {
-            self.first_frame_done = true;
+        io::keep_canvas_sharp();
+        if !self.session.first_frame_reported {
+            self.session.first_frame_reported = true;
             io::report_to_page("first-frame", "drawn");
         }
-        self.handle_events();
+        self.poll_jobs();
         self.take_files(&ctx);
         self.take_screenshots();
-        // Undo and redo when no text field has the keyboard (text fields have their own).
-        if ctx.memory(|m| m.focused().is_none()) {
-            let (undo, redo) = ctx.input_mut(|i| {
-                (
-                    i.consume_shortcut(&egui::KeyboardShortcut::new(
-                        egui::Modifiers::COMMAND,
-                        egui::Key::Z,
-                    )),
-                    i.consume_shortcut(&egui::KeyboardShortcut::new(
-                        egui::Modifiers::COMMAND | egui::Modifiers::SHIFT,
-                        egui::Key::Z,
-                    )) || i.consume_shortcut(&egui::KeyboardShortcut::new(
-                        egui::Modifiers::COMMAND,
-                        egui::Key::Y,
-                    )),
-                )
-            });
-            if redo {
-                self.editor.redo();
-            } else if undo {
-                self.editor.undo();
-            }
-        }
-        let now = ctx.input(|i| i.time);
-        let mut series = plots::SeriesSink {
-            enabled: std::mem::take(&mut self.export_series),
+        self.settings.zoom = ctx.zoom_factor();
+        self.session.display_points =
+            (ctx.content_rect().width() * ctx.pixels_per_point()).clamp(400.0, 2400.0) as usize;
+
+        let mode = layout::mode(&ctx);
+        let mut commands = Vec::new();
+        self.keyboard(&ctx, &mut commands);
+        let mut probe = LayoutProbe::new(&ctx);
+        let mut sink = plots::SeriesSink {
+            enabled: std::mem::take(&mut self.capture.export_series),
             series: Vec::new(),
         };
-        egui::Panel::top("menu").show(ui, |ui| self.menu_ui(ui));
-        egui::Panel::bottom("status").show(ui, |ui| self.status_ui(ui, frame_ms));
         let mut rates_changed = false;
-        egui::Panel::left("editor")
-            .resizable(true)
-            .default_size(380.0)
-            .show(ui, |ui| {
-                egui::ScrollArea::vertical().show(ui, |ui| {
-                    self.actions_ui(ui);
+
+        let menu = egui::Panel::top("menu").show(ui, |ui| {
+            let view = menu_ui::MenuView {
+                can_undo: self.editor.can_undo(),
+                can_redo: self.editor.can_redo(),
+                has_observer: self.editor.last_valid.observer.is_some(),
+                busy: self.jobs.is_busy(),
+                theme: self.settings.theme,
+                narrow: mode == Mode::Narrow,
+            };
+            menu_ui::menu_ui(ui, &view, &mut commands);
+        });
+        probe.record(ui, "panel:menu", menu.response.rect);
+        let status = egui::Panel::bottom("status").show(ui, |ui| {
+            status_ui::status_ui(ui, &self.jobs, &self.session.status, &mut commands);
+        });
+        probe.record(ui, "panel:status", status.response.rect);
+        if mode == Mode::Wide {
+            let width = ctx.content_rect().width();
+            let editor = egui::Panel::left("editor")
+                .resizable(true)
+                .default_size(layout::EDITOR_DEFAULT_WIDTH)
+                .min_size(layout::EDITOR_MIN_WIDTH)
+                .max_size((width * layout::EDITOR_MAX_SHARE).max(layout::EDITOR_MIN_WIDTH))
+                .show(ui, |ui| {
+                    self.actions_ui(ui, &mut commands);
                     ui.separator();
-                    rates_changed = editor_ui::editor_ui(ui, &mut self.editor, now);
+                    egui::ScrollArea::vertical()
+                        .id_salt("editor-scroll")
+                        .auto_shrink([false, false])
+                        .show(ui, |ui| rates_changed |= self.editor_ui(ui));
                 });
-            });
-        egui::CentralPanel::default().show(ui, |ui| self.central_ui(ui, &mut series));
-        if rates_changed && self.settings.live && self.editor.is_valid() {
-            if self.running.as_ref().is_some_and(|r| r.live) {
-                self.live_dirty = true;
-            } else {
-                self.start(Action::Live);
+            probe.record(ui, "panel:editor", editor.response.rect);
+        }
+        let central = egui::CentralPanel::default().show(ui, |ui| {
+            self.central_ui(
+                ui,
+                mode,
+                &mut commands,
+                &mut sink,
+                &mut probe,
+                &mut rates_changed,
+            );
+        });
+        probe.record(ui, "panel:central", central.response.rect);
+
+        if self.session.welcome_open {
+            welcome_ui::welcome_ui(&ctx, &mut commands);
+        }
+        if self.session.shortcuts_open {
+            let mut open = true;
+            egui::Window::new("Keyboard shortcuts")
+                .open(&mut open)
+                .collapsible(false)
+                .resizable(false)
+                .show(&ctx, menu_ui::shortcuts_ui);
+            if !open {
+                commands.push(Command::ShowShortcuts(false));
             }
         }
-        if series.enabled {
-            let csv = plots::series_csv(&series.series);
-            self.report(io::save_bytes(
+
+        // Everything below acts on what was drawn.
+        if rates_changed && self.settings.live && self.editor.is_valid() {
+            self.run(Action::Live, false);
+        }
+        for command in commands {
+            self.apply(&ctx, command);
+        }
+        if sink.enabled {
+            let csv = plots::series_csv(&sink.series);
+            self.session.status.report(io::save_bytes(
                 "sporadic-series.csv",
                 "text/csv",
                 csv.as_bytes(),
             ));
         }
-        if std::mem::take(&mut self.screenshot_requested) {
-            let tx = self.shot_sender.clone();
+        if std::mem::take(&mut self.capture.screenshot) {
+            let tx = self.capture.shot_sender.clone();
             let waker = ctx.clone();
             ctx.request_screenshot(move |img| {
                 let _ = tx.send(img);
                 waker.request_repaint();
             });
         }
-        if self.running.is_some() {
+        let report = probe.finish();
+        if self.session.reported_layout.as_ref() != Some(&report) {
+            io::set_page_attribute(
+                "layout",
+                &serde_json::to_string(&report).unwrap_or_default(),
+            );
+            self.session.reported_layout = Some(report.clone());
+        }
+        self.session.layout = report;
+        if self.jobs.is_busy() {
             ctx.request_repaint_after(std::time::Duration::from_millis(100));
         }
-        self.last_ui_ms = started.elapsed().as_secs_f32() * 1e3;
     }
 
     fn save(&mut self, storage: &mut dyn eframe::Storage) {
-        eframe::set_value(
-            storage,
-            eframe::APP_KEY,
-            &Persisted {
-                scenario: self.editor.last_valid.clone(),
-                settings: self.settings.clone(),
-            },
-        );
+        storage.set_string(eframe::APP_KEY, self.persisted().to_ron());
+    }
+
+    /// The theme's panel colour, so the page never flashes another colour around the canvas.
+    fn clear_color(&self, visuals: &egui::Visuals) -> [f32; 4] {
+        visuals.panel_fill.to_normalized_gamma_f32()
     }
 }

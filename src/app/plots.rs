@@ -3,6 +3,10 @@
 //! one linked time axis. Long series are decimated (min/max per bucket) to about twice the
 //! plot's width in pixels. On the frame after an export is asked for, each plot also hands its
 //! full series to a [`SeriesSink`] for CSV; on other frames nothing is copied.
+//!
+//! The mouse wheel scrolls the page, not the plot (a lecturer scrolling past a plot must not
+//! zoom it; Ctrl + wheel zooms, a drag pans, a double click resets). Each output component has
+//! its own hue, the same in every plot; Monte-Carlo lines are solid, exact ones dashed.
 
 use egui::{Color32, Id, Vec2b};
 use egui_plot::{
@@ -12,11 +16,12 @@ use egui_plot::{
 use sporadic_core::SimulationReport;
 use sporadic_core::synthesis::CurveReport;
 
-/// One plotted series, kept for export.
+/// One plotted series, kept for export (and for tests, with the colour it was drawn in).
 #[derive(Clone, Debug, Default)]
 pub struct Series {
     pub plot: &'static str,
     pub name: String,
+    pub color: Option<Color32>,
     pub points: Vec<[f64; 2]>,
 }
 
@@ -35,10 +40,21 @@ impl SeriesSink {
         name: impl Into<String>,
         points: impl FnOnce() -> Vec<[f64; 2]>,
     ) {
+        self.add_colored(plot, name, None, points);
+    }
+
+    pub fn add_colored(
+        &mut self,
+        plot: &'static str,
+        name: impl Into<String>,
+        color: Option<Color32>,
+        points: impl FnOnce() -> Vec<[f64; 2]>,
+    ) {
         if self.enabled {
             self.series.push(Series {
                 plot,
                 name: name.into(),
+                color,
                 points: points(),
             });
         }
@@ -103,210 +119,325 @@ fn budget(ui: &egui::Ui) -> usize {
     (ui.available_width() * ui.ctx().pixels_per_point() * 2.0).max(200.0) as usize
 }
 
+/// How the plots of one frame are drawn, and where they report.
+pub struct PlotCtx<'a> {
+    /// Height of a full-width plot, in points.
+    pub height: f32,
+    /// Drag to pan (off on a phone, where a drag must scroll the page).
+    pub drag: bool,
+    pub sink: &'a mut SeriesSink,
+    pub probe: &'a mut crate::app::layout::LayoutProbe,
+}
+
+/// The colours of output component `i`: its Monte-Carlo hue and its exact / reference hue.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub struct ComponentStyle {
+    pub measured: Color32,
+    pub exact: Color32,
+    pub band: Color32,
+    pub path: Color32,
+}
+
+pub fn component_style(i: usize) -> ComponentStyle {
+    const MEASURED: [Color32; 4] = [
+        Color32::from_rgb(30, 110, 220),
+        Color32::from_rgb(10, 150, 90),
+        Color32::from_rgb(140, 70, 200),
+        Color32::from_rgb(150, 95, 30),
+    ];
+    const EXACT: [Color32; 4] = [
+        Color32::from_rgb(220, 60, 40),
+        Color32::from_rgb(230, 130, 0),
+        Color32::from_rgb(200, 40, 140),
+        Color32::from_rgb(110, 120, 0),
+    ];
+    let m = MEASURED[i % MEASURED.len()];
+    ComponentStyle {
+        measured: m,
+        exact: EXACT[i % EXACT.len()],
+        band: Color32::from_rgba_unmultiplied(m.r(), m.g(), m.b(), 45),
+        path: Color32::from_rgba_unmultiplied(m.r(), m.g(), m.b(), 110),
+    }
+}
+
 /// The shared time axis of every time plot.
 fn time_axis_group() -> Id {
     Id::unique("sporadic_time_axis")
 }
 
-/// A plot over time, its axis and cursor linked with the other time plots.
-fn time_plot(id: &'static str, height: f32) -> Plot<'static> {
+/// Room for y tick labels such as `−0.25` or `1e-12`, so a narrow plot keeps them.
+const Y_AXIS_WIDTH: f32 = 52.0;
+
+/// Settings every plot shares: the wheel scrolls the page, labels keep their room.
+fn plot_base<'a>(id: &'static str, height: f32, drag: bool) -> Plot<'a> {
     Plot::new(id)
         .legend(Legend::default())
+        .height(height)
+        .allow_scroll(false)
+        .allow_drag(drag)
+        .y_axis_min_width(Y_AXIS_WIDTH)
+}
+
+/// A plot over time, its axis and cursor linked with the other time plots.
+fn time_plot<'a>(id: &'static str, height: f32, drag: bool) -> Plot<'a> {
+    plot_base(id, height, drag)
         .link_axis(time_axis_group(), Vec2b::new(true, false))
         .link_cursor(time_axis_group(), Vec2b::new(true, false))
-        .height(height)
         .x_axis_label("t [s]")
 }
 
-const MEAN: Color32 = Color32::from_rgb(30, 110, 220);
-const EXACT: Color32 = Color32::from_rgb(220, 60, 40);
-const BAND: Color32 = Color32::from_rgba_premultiplied(8, 28, 55, 60);
 const SAMPLE: Color32 = Color32::from_rgb(40, 170, 60);
 const BOUND: Color32 = Color32::from_rgb(150, 90, 200);
+const ZOH: Color32 = Color32::from_rgb(230, 150, 30);
 
 fn line(
     plot: &'static str,
     name: impl Into<String>,
+    color: Color32,
     pts: Vec<[f64; 2]>,
     max: usize,
     out: &mut SeriesSink,
 ) -> Line<'static> {
     let name = name.into();
-    out.add(plot, name.clone(), || pts.clone());
-    Line::new(name, PlotPoints::from(decimate(&pts, max)))
+    out.add_colored(plot, name.clone(), Some(color), || pts.clone());
+    Line::new(name, PlotPoints::from(decimate(&pts, max))).color(color)
 }
 
 fn component_series(time: &[f64], data: &[Vec<f64>], i: usize) -> Vec<[f64; 2]> {
-    time.iter().zip(data).map(|(t, v)| [*t, v[i]]).collect()
+    time.iter()
+        .zip(data)
+        .filter_map(|(t, v)| Some([*t, *v.get(i)?]))
+        .collect()
+}
+
+/// " [i]" when there is more than one component.
+fn suffix(i: usize, count: usize) -> String {
+    if count > 1 {
+        format!(" [{i}]")
+    } else {
+        String::new()
+    }
 }
 
 /// e_p: a few paths, the Monte-Carlo mean with its 5–95 % band, the exact mean.
-pub fn e_p_plot_ui(ui: &mut egui::Ui, sim: &SimulationReport, height: f32, out: &mut SeriesSink) {
+pub fn e_p_plot_ui(ui: &mut egui::Ui, sim: &SimulationReport, pc: &mut PlotCtx<'_>) {
     let max = budget(ui);
     let stats = &sim.observer.statistics;
     let p = stats.mean_e_p.first().map_or(0, Vec::len);
-    time_plot("e_p_plot", height)
+    let out = &mut *pc.sink;
+    let r = time_plot("e_p_plot", pc.height, pc.drag)
         .y_axis_label("e_p")
         .show(ui, |pu| {
             for i in 0..p {
-                let suffix = if p > 1 {
-                    format!(" [{i}]")
-                } else {
-                    String::new()
-                };
+                let sfx = suffix(i, p);
+                let style = component_style(i);
                 for path in sim.observer.displayed.iter().take(3) {
                     let pts = component_series(&sim.time, &path.e_p, i);
                     pu.line(
-                        line("e_p", format!("path {}{suffix}", path.index), pts, max, out)
-                            .color(Color32::from_gray(150))
-                            .width(1.0),
+                        line(
+                            "e_p",
+                            format!("path {}{sfx}", path.index),
+                            style.path,
+                            pts,
+                            max,
+                            out,
+                        )
+                        .width(1.0),
                     );
                 }
                 let lo = component_series(&sim.time, &stats.quantiles.p05, i);
                 let hi = component_series(&sim.time, &stats.quantiles.p95, i);
-                out.add("e_p", format!("p05{suffix}"), || lo.clone());
-                out.add("e_p", format!("p95{suffix}"), || hi.clone());
+                out.add("e_p", format!("p05{sfx}"), || lo.clone());
+                out.add("e_p", format!("p95{sfx}"), || hi.clone());
                 let step = (lo.len() / max.max(1)).max(1);
                 let xs: Vec<f64> = lo.iter().step_by(step).map(|p| p[0]).collect();
                 let ylo: Vec<f64> = lo.iter().step_by(step).map(|p| p[1]).collect();
                 let yhi: Vec<f64> = hi.iter().step_by(step).map(|p| p[1]).collect();
                 pu.add(
-                    FilledArea::new(format!("5–95 %{suffix}"), &xs, &ylo, &yhi).fill_color(BAND),
+                    FilledArea::new(format!("5–95 %{sfx}"), &xs, &ylo, &yhi).fill_color(style.band),
                 );
                 let mean = component_series(&sim.time, &stats.mean_e_p, i);
                 pu.line(
-                    line("e_p", format!("Monte-Carlo mean{suffix}"), mean, max, out)
-                        .color(MEAN)
-                        .width(2.0),
+                    line(
+                        "e_p",
+                        format!("Monte-Carlo mean{sfx}"),
+                        style.measured,
+                        mean,
+                        max,
+                        out,
+                    )
+                    .width(2.0),
                 );
                 if let Some(exact) = &sim.observer.exact_mean_e_p {
                     let pts = component_series(&sim.time, exact, i);
                     pu.line(
-                        line("e_p", format!("exact mean{suffix}"), pts, max, out)
-                            .color(EXACT)
-                            .width(2.0)
-                            .style(LineStyle::Dashed { length: 8.0 }),
+                        line(
+                            "e_p",
+                            format!("exact mean{sfx}"),
+                            style.exact,
+                            pts,
+                            max,
+                            out,
+                        )
+                        .width(2.0)
+                        .style(LineStyle::Dashed { length: 8.0 }),
                     );
                 }
                 if let Some(b) = &sim.baseline {
                     let pts = component_series(&sim.time, &b.statistics.mean_e_p, i);
                     pu.line(
-                        line("e_p", format!("ZOH baseline mean{suffix}"), pts, max, out)
-                            .color(Color32::from_rgb(230, 150, 30))
-                            .width(1.5),
+                        line("e_p", format!("ZOH baseline mean{sfx}"), ZOH, pts, max, out)
+                            .width(1.5)
+                            .style(LineStyle::Dotted { spacing: 6.0 }),
                     );
                 }
             }
         });
+    pc.probe.record_scrolled(ui, "plot:e_p", r.response.rect);
 }
 
 /// y_p against y_w for one path: samples marked, the unmeasured part dashed (the paper's
 /// first figure).
-pub fn tracking_plot_ui(
-    ui: &mut egui::Ui,
-    sim: &SimulationReport,
-    height: f32,
-    out: &mut SeriesSink,
-) {
+pub fn tracking_plot_ui(ui: &mut egui::Ui, sim: &SimulationReport, pc: &mut PlotCtx<'_>) {
     let max = budget(ui);
     let Some(path) = sim.observer.displayed.first() else {
         ui.label("no displayed path");
         return;
     };
-    time_plot("tracking_plot", height).show(ui, |pu| {
-        let p = path.y_p.first().map_or(0, Vec::len);
-        for i in 0..p {
-            let suffix = if p > 1 {
-                format!(" [{i}]")
-            } else {
-                String::new()
-            };
-            let yw = component_series(&sim.time, &path.y_w, i);
-            pu.line(
-                line("tracking", format!("y_w (reference){suffix}"), yw, max, out)
-                    .color(EXACT)
+    let out = &mut *pc.sink;
+    let r = time_plot("tracking_plot", pc.height, pc.drag)
+        .y_axis_label("y")
+        .show(ui, |pu| {
+            let p = path.y_p.first().map_or(0, Vec::len);
+            for i in 0..p {
+                let sfx = suffix(i, p);
+                let style = component_style(i);
+                let yw = component_series(&sim.time, &path.y_w, i);
+                pu.line(
+                    line(
+                        "tracking",
+                        format!("y_w (reference){sfx}"),
+                        style.exact,
+                        yw,
+                        max,
+                        out,
+                    )
                     .width(2.0),
-            );
-            let yp = component_series(&sim.time, &path.y_p, i);
-            pu.line(
-                line(
+                );
+                let yp = component_series(&sim.time, &path.y_p, i);
+                pu.line(
+                    line(
+                        "tracking",
+                        format!("y_p, not measured{sfx}"),
+                        style.measured,
+                        yp,
+                        max,
+                        out,
+                    )
+                    .style(LineStyle::Dashed { length: 6.0 }),
+                );
+                let samples: Vec<[f64; 2]> = path
+                    .jumps
+                    .iter()
+                    .filter_map(|j| Some([j.time, *j.measured_y_p.get(i)?]))
+                    .collect();
+                out.add_colored(
                     "tracking",
-                    format!("y_p, not measured{suffix}"),
-                    yp,
-                    max,
-                    out,
-                )
-                .color(MEAN)
-                .style(LineStyle::Dashed { length: 6.0 }),
-            );
-            let samples: Vec<[f64; 2]> = path
-                .jumps
-                .iter()
-                .map(|j| [j.time, j.measured_y_p[i]])
-                .collect();
-            out.add("tracking", format!("y_p(t_k) sampled{suffix}"), || {
-                samples.clone()
-            });
-            pu.points(
-                Points::new(
-                    format!("y_p(t_k) sampled{suffix}"),
-                    PlotPoints::from(samples),
-                )
-                .color(SAMPLE)
-                .radius(3.5)
-                .shape(MarkerShape::Circle)
-                .filled(true),
-            );
-        }
-    });
+                    format!("y_p(t_k) sampled{sfx}"),
+                    Some(style.measured),
+                    || samples.clone(),
+                );
+                pu.points(
+                    Points::new(format!("y_p(t_k) sampled{sfx}"), PlotPoints::from(samples))
+                        .color(if p > 1 { style.measured } else { SAMPLE })
+                        .radius(3.5)
+                        .shape(MarkerShape::Circle)
+                        .filled(true),
+                );
+            }
+        });
+    pc.probe
+        .record_scrolled(ui, "plot:tracking", r.response.rect);
 }
 
 /// u and the plant states of one path.
-pub fn input_states_plot_ui(
-    ui: &mut egui::Ui,
-    sim: &SimulationReport,
-    height: f32,
-    out: &mut SeriesSink,
-) {
+pub fn input_states_plot_ui(ui: &mut egui::Ui, sim: &SimulationReport, pc: &mut PlotCtx<'_>) {
     let max = budget(ui);
     let Some(path) = sim.observer.displayed.first() else {
         return;
     };
-    time_plot("input_plot", height).show(ui, |pu| {
-        for i in 0..path.u.first().map_or(0, Vec::len) {
+    let out = &mut *pc.sink;
+    let r = time_plot("input_plot", pc.height, pc.drag).show(ui, |pu| {
+        let m = path.u.first().map_or(0, Vec::len);
+        for i in 0..m {
             let pts = component_series(&sim.time, &path.u, i);
-            pu.line(line("input_states", format!("u[{i}]"), pts, max, out).width(2.0));
+            let color = component_style(i).exact;
+            pu.line(line("input_states", format!("u[{i}]"), color, pts, max, out).width(2.0));
         }
         for i in 0..path.x_p.first().map_or(0, Vec::len) {
             let pts = component_series(&sim.time, &path.x_p, i);
-            pu.line(line("input_states", format!("x_p[{i}]"), pts, max, out).width(1.0));
+            let color = component_style(i).measured;
+            pu.line(
+                line("input_states", format!("x_p[{i}]"), color, pts, max, out)
+                    .width(1.0)
+                    .style(LineStyle::Dashed { length: 5.0 }),
+            );
         }
     });
+    pc.probe
+        .record_scrolled(ui, "plot:input_states", r.response.rect);
 }
 
-/// Decade grid lines for a log10 axis, with minor lines at 2..9.
-fn decades(input: GridInput) -> Vec<GridMark> {
+/// Grid marks for a log10 axis: decades inside the visible range only (a mark outside it
+/// would draw its label over the title above or the plot below), every k-th decade when
+/// they crowd, minor lines at 2..9 when there is room.
+pub fn decades(input: GridInput) -> Vec<GridMark> {
     let (lo, hi) = input.bounds;
-    let mut marks = Vec::new();
-    let (first, last) = (lo.floor() as i32, hi.ceil() as i32);
-    if last - first > 60 {
-        return marks;
+    if !(lo.is_finite() && hi.is_finite()) || hi <= lo {
+        return Vec::new();
     }
-    for d in first..=last {
+    // base_step_size is the smallest step (in decades) the plot wants between grid lines
+    // (about 8 px); labels need about three times that (AxisHints' label spacing).
+    let want = (3.0 * input.base_step_size).max(1e-9);
+    let stride = [1, 2, 5, 10, 20, 50, 100]
+        .into_iter()
+        .find(|k| *k as f64 >= want)
+        .unwrap_or(200);
+    let mut marks = Vec::new();
+    let first = (lo / stride as f64).ceil() as i64 * stride;
+    let mut d = first;
+    while (d as f64) <= hi {
         marks.push(GridMark {
             value: d as f64,
-            step_size: 1.0,
+            step_size: stride as f64,
         });
-        if last - first < 12 {
+        d += stride;
+    }
+    if stride == 1 && want < 0.25 {
+        let mut d = lo.floor() as i64;
+        while (d as f64) <= hi {
             for k in 2..=9 {
-                marks.push(GridMark {
-                    value: d as f64 + (k as f64).log10(),
-                    step_size: 0.1,
-                });
+                let v = d as f64 + (k as f64).log10();
+                if (lo..=hi).contains(&v) {
+                    marks.push(GridMark {
+                        value: v,
+                        step_size: 0.1,
+                    });
+                }
             }
+            d += 1;
         }
     }
     marks
+}
+
+/// The label of a decade mark: `1e-3`; minor marks have none.
+pub fn decade_label(mark: GridMark) -> String {
+    if mark.step_size >= 1.0 {
+        format!("1e{}", mark.value.round() as i32)
+    } else {
+        String::new()
+    }
 }
 
 fn log_points(time: &[f64], ys: &[f64]) -> Vec<[f64; 2]> {
@@ -318,15 +449,12 @@ fn log_points(time: &[f64], ys: &[f64]) -> Vec<[f64; 2]> {
 }
 
 /// E‖χ̃‖² on a log axis: Monte-Carlo, exact, and the LMI certificate bound.
-pub fn second_moment_plot_ui(
-    ui: &mut egui::Ui,
-    sim: &SimulationReport,
-    height: f32,
-    out: &mut SeriesSink,
-) {
+pub fn second_moment_plot_ui(ui: &mut egui::Ui, sim: &SimulationReport, pc: &mut PlotCtx<'_>) {
     let max = budget(ui);
-    let record = |name: &str, ys: &[f64], out: &mut SeriesSink| {
-        out.add("second_moment", name.to_string(), || {
+    let out = &mut *pc.sink;
+    let style = component_style(0);
+    let mut record = |name: &str, ys: &[f64], color: Color32| {
+        out.add_colored("second_moment", name.to_string(), Some(color), || {
             sim.time.iter().zip(ys).map(|(t, y)| [*t, *y]).collect()
         });
         decimate(&log_points(&sim.time, ys), max)
@@ -334,25 +462,19 @@ pub fn second_moment_plot_ui(
     let mc = sim
         .ms_chi_tilde_mc
         .as_ref()
-        .map(|v| record("E‖χ̃‖² Monte-Carlo", v, out));
+        .map(|v| record("E‖χ̃‖² Monte-Carlo", v, style.measured));
     let exact = sim
         .ms_chi_tilde_exact
         .as_ref()
-        .map(|v| record("E‖χ̃‖² exact", v, out));
+        .map(|v| record("E‖χ̃‖² exact", v, style.exact));
     let bound = sim
         .certificate_bound
         .as_ref()
-        .map(|v| record("certificate cond(P)e^{−γt}‖χ̃(0)‖²", v, out));
-    time_plot("second_moment_plot", height)
+        .map(|v| record("certificate cond(P)e^{−γt}‖χ̃(0)‖²", v, BOUND));
+    let r = time_plot("second_moment_plot", pc.height, pc.drag)
         .y_axis_label("E‖χ̃‖² (log)")
         .y_grid_spacer(decades)
-        .y_axis_formatter(|m, _| {
-            if m.step_size >= 1.0 {
-                format!("1e{}", m.value.round() as i32)
-            } else {
-                String::new()
-            }
-        })
+        .y_axis_formatter(|m, _| decade_label(m))
         .label_formatter(|pos| {
             let (name, p) = match pos {
                 HoverPosition::NearDataPoint {
@@ -366,34 +488,41 @@ pub fn second_moment_plot_ui(
         })
         .show(ui, |pu| {
             if let Some(pts) = mc {
-                pu.line(Line::new("E‖χ̃‖² Monte-Carlo", PlotPoints::from(pts)).color(MEAN));
+                pu.line(
+                    Line::new("E‖χ̃‖² Monte-Carlo", PlotPoints::from(pts)).color(style.measured),
+                );
             }
             if let Some(pts) = exact {
                 pu.line(
                     Line::new("E‖χ̃‖² exact", PlotPoints::from(pts))
-                        .color(EXACT)
-                        .width(2.0),
+                        .color(style.exact)
+                        .width(2.0)
+                        .style(LineStyle::Dashed { length: 8.0 }),
                 );
             }
             if let Some(pts) = bound {
                 pu.line(
                     Line::new("LMI certificate bound", PlotPoints::from(pts))
                         .color(BOUND)
-                        .style(LineStyle::Dashed { length: 8.0 }),
+                        .style(LineStyle::Dashed { length: 4.0 }),
                 );
             }
         });
+    pc.probe
+        .record_scrolled(ui, "plot:second_moment", r.response.rect);
 }
 
 /// Inter-sample gaps, with the exponential density λ e^{−λx} the theory assumes.
-pub fn gaps_plot_ui(ui: &mut egui::Ui, sim: &SimulationReport, height: f32, out: &mut SeriesSink) {
+pub fn gaps_plot_ui(ui: &mut egui::Ui, sim: &SimulationReport, pc: &mut PlotCtx<'_>) {
     let g = &sim.gap_histogram;
+    let style = component_style(0);
     let bars: Vec<Bar> = g
         .counts
         .iter()
         .enumerate()
         .map(|(k, c)| Bar::new((k as f64 + 0.5) * g.bin_width, *c as f64).width(g.bin_width * 0.95))
         .collect();
+    let out = &mut *pc.sink;
     out.add("gaps", "count", || {
         g.counts
             .iter()
@@ -411,17 +540,20 @@ pub fn gaps_plot_ui(ui: &mut egui::Ui, sim: &SimulationReport, height: f32, out:
     out.add("gaps", "exponential density × samples × bin", || {
         density.clone()
     });
-    Plot::new("gaps_plot")
-        .legend(Legend::default())
-        .height(height)
+    let r = plot_base("gaps_plot", pc.height, pc.drag)
         .x_axis_label("gap [s]")
         .y_axis_label("count")
         .show(ui, |pu| {
-            pu.bar_chart(BarChart::new("inter-sample gaps", bars).color(MEAN));
+            pu.bar_chart(BarChart::new("inter-sample gaps", bars).color(style.measured));
             pu.line(
-                Line::new(format!("λ e^(−λx), λ = {rate}"), PlotPoints::from(density)).color(EXACT),
+                Line::new(
+                    format!("λ e^(−λx), λ = {}", crate::app::format::short(rate)),
+                    PlotPoints::from(density),
+                )
+                .color(style.exact),
             );
         });
+    pc.probe.record_scrolled(ui, "plot:gaps", r.response.rect);
 }
 
 /// The λ(γ) curve: LMI minimum λ, the bound every design obeys, the current (γ, λ), and the
@@ -430,9 +562,9 @@ pub fn curve_plot_ui(
     ui: &mut egui::Ui,
     curve: &CurveReport,
     current: (f64, f64),
-    height: f32,
-    out: &mut SeriesSink,
+    pc: &mut PlotCtx<'_>,
 ) {
+    let style = component_style(0);
     let lmi: Vec<[f64; 2]> = curve
         .points
         .iter()
@@ -448,23 +580,22 @@ pub fn curve_plot_ui(
         .iter()
         .filter_map(|p| Some([p.ms_decay_rate?, p.sampling_rate_min?]))
         .collect();
+    let out = &mut *pc.sink;
     out.add("curve", "LMI minimum λ", || lmi.clone());
     out.add("curve", "bound for every design", || bound.clone());
     out.add("curve", "exact rate of each design", || exact.clone());
-    Plot::new("curve_plot")
-        .legend(Legend::default())
-        .height(height)
+    let r = plot_base("curve_plot", pc.height + 40.0, pc.drag)
         .x_axis_label("γ (mean-square decay rate) [1/s]")
         .y_axis_label("λ [1/s]")
         .show(ui, |pu| {
             pu.line(
                 Line::new("LMI minimum λ(γ)", PlotPoints::from(lmi.clone()))
-                    .color(MEAN)
+                    .color(style.measured)
                     .width(2.0),
             );
             pu.points(
                 Points::new("LMI points", PlotPoints::from(lmi))
-                    .color(MEAN)
+                    .color(style.measured)
                     .radius(2.5),
             );
             pu.line(
@@ -477,7 +608,7 @@ pub fn curve_plot_ui(
             );
             pu.points(
                 Points::new("exact rate of each curve design", PlotPoints::from(exact))
-                    .color(EXACT)
+                    .color(style.exact)
                     .shape(MarkerShape::Diamond)
                     .radius(3.5),
             );
@@ -491,6 +622,7 @@ pub fn curve_plot_ui(
                 .radius(7.0),
             );
         });
+    pc.probe.record_scrolled(ui, "plot:curve", r.response.rect);
 }
 
 #[cfg(test)]
@@ -526,5 +658,37 @@ mod tests {
             series_csv(&export.series),
             "plot,series,x,y\ne_p,mean,0,1\ne_p,mean,0.5,-2\n"
         );
+    }
+}
+
+#[cfg(test)]
+mod log_axis_tests {
+    use super::*;
+
+    fn input(lo: f64, hi: f64, base: f64) -> GridInput {
+        GridInput {
+            bounds: (lo, hi),
+            base_step_size: base,
+        }
+    }
+
+    #[test]
+    fn log_axis_marks_stay_inside_the_visible_range_and_thin_out_when_crowded() {
+        // 1e-12.3 … 1e0.4: a mark at 1e-13 or 1e1 would be drawn outside the plot.
+        let marks = decades(input(-12.3, 0.4, 0.3));
+        assert!(marks.iter().all(|m| (-12.3..=0.4).contains(&m.value)));
+        let labelled: Vec<f64> = marks
+            .iter()
+            .filter(|m| !decade_label(**m).is_empty())
+            .map(|m| m.value)
+            .collect();
+        assert_eq!(labelled.first(), Some(&-12.0));
+        assert_eq!(labelled.last(), Some(&0.0));
+        // 60 decades in a small plot: every 5th or 10th decade, not 60 labels on top of
+        // each other.
+        let crowded = decades(input(-50.0, 10.0, 4.0));
+        assert!(crowded.len() <= 13, "{}", crowded.len());
+        assert!(crowded.iter().all(|m| m.step_size >= 4.0));
+        assert!(decades(input(f64::NAN, 1.0, 1.0)).is_empty());
     }
 }

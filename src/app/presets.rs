@@ -43,6 +43,31 @@ pub fn by_key(key: &str) -> Option<Scenario> {
     Scenario::from_json(text(key)?).ok().map(|(s, _)| s)
 }
 
+/// What a lecturer should know about a preset, shown beside its verdict. The Example 2
+/// figure is measured (test `example2_printed_design_stays_unstable_under_every_rounding_of_its_digits`
+/// in sporadic-core, docs/math.md §10), not assumed.
+pub fn note(key: &str) -> Option<&'static str> {
+    Some(match key {
+        "example2-published" => {
+            "Why: the paper prints Q and W with four or five digits. Moving every printed \
+             entry anywhere within half a unit of its last digit (400 such roundings) keeps \
+             the exact mean-square rate at λ = 4.5 between −2.814 and −2.810, so rounding \
+             cannot explain the instability; reading Q's rows in another state order gives \
+             −2.46 … −3.03, not stable either. The printed design is an erratum of the paper \
+             (docs/math.md §10). Synthesize computes a design that works at the same (λ, γ)."
+        }
+        "example1-published" => {
+            "The paper's printed Q, W for Example 1, verified exactly as printed."
+        }
+        _ => return None,
+    })
+}
+
+/// The scenario still has the preset's observer (its note is about that observer).
+pub fn observer_is_the_presets(key: &str, scenario: &Scenario) -> bool {
+    by_key(key).is_some_and(|p| p.observer.is_some() && p.observer == scenario.observer)
+}
+
 /// The paper's Example 1, the scenario a new window opens with.
 pub fn example1() -> Scenario {
     by_key("example1").unwrap_or_else(|| {

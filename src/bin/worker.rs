@@ -3,18 +3,51 @@
 
 #[cfg(target_arch = "wasm32")]
 fn main() {
-    use sporadic::runner::protocol::{FromWorker, ToWorker, decode, encode, serve};
+    use std::cell::RefCell;
+    use std::rc::Rc;
+
+    use sporadic::runner::protocol::{FromWorker, ToWorker, WorkerState, decode, encode};
     use wasm_bindgen::JsCast as _;
     use wasm_bindgen::prelude::*;
 
     console_error_panic_hook::set_once();
     let scope: web_sys::DedicatedWorkerGlobalScope = js_sys::global().unchecked_into();
     let reply = scope.clone();
+    // A message that cannot be encoded or posted is never dropped: its job fails with the
+    // reason; if even that cannot be sent, the worker throws, and the app's error handler
+    // fails the running job and replaces the worker.
     let post = move |m: FromWorker| {
-        if let Ok(bytes) = encode(&m) {
-            let _ = reply.post_message(&js_sys::Uint8Array::from(bytes.as_slice()));
+        let id = match &m {
+            FromWorker::Progress { id, .. }
+            | FromWorker::Done { id, .. }
+            | FromWorker::Export { id, .. } => Some(*id),
+            FromWorker::Error { id, .. } => *id,
+            FromWorker::Ready => None,
+        };
+        let sent = encode(&m)
+            .map_err(|e| format!("the worker could not encode its answer: {e}"))
+            .and_then(|bytes| {
+                reply
+                    .post_message(&js_sys::Uint8Array::from(bytes.as_slice()))
+                    .map_err(|e| format!("the worker could not post its answer: {e:?}"))
+            });
+        if let Err(message) = sent {
+            let fallback = encode(&FromWorker::Error {
+                id,
+                message: message.clone(),
+            })
+            .ok()
+            .and_then(|b| {
+                reply
+                    .post_message(&js_sys::Uint8Array::from(b.as_slice()))
+                    .ok()
+            });
+            if fallback.is_none() {
+                wasm_bindgen::throw_str(&message);
+            }
         }
     };
+    let state = Rc::new(RefCell::new(WorkerState::default()));
     let post_for_jobs = post.clone();
     let on_message =
         Closure::<dyn FnMut(web_sys::MessageEvent)>::new(move |ev: web_sys::MessageEvent| {
@@ -22,12 +55,16 @@ fn main() {
             let bytes = js_sys::Uint8Array::new(&ev.data()).to_vec();
             match decode::<ToWorker>(&bytes) {
                 // Cancelling terminates this worker, so the token is never set here.
-                Ok(ToWorker::Run { id, job }) => {
-                    serve(id, &job, &sporadic_core::CancelToken::new(), &mut send)
-                }
+                Ok(ToWorker::Run { id, request }) => state.borrow_mut().serve(
+                    id,
+                    &request,
+                    &sporadic_core::CancelToken::new(),
+                    &mut send,
+                ),
+                Ok(ToWorker::ExportSimulation { id }) => send(state.borrow().export(id)),
                 Err(e) => send(FromWorker::Error {
                     id: None,
-                    message: format!("unreadable job: {e}"),
+                    message: format!("unreadable request: {e}"),
                 }),
             }
         });

@@ -1,15 +1,43 @@
 //! Messages between the app and its worker, as serde types, encoded as CBOR bytes over
 //! `postMessage` in the browser: compact, typed, and exact for every f64 (the core's answers
-//! carry only finite numbers, `sporadic_core::finite`).
+//! carry only finite numbers, `sporadic_core::finite`). The same `serve` runs every job, on
+//! the native thread, in the Web Worker and inline in tests.
+//!
+//! A Monte-Carlo asked for with a display resolution is sent thinned to that many grid points
+//! (what the plots can draw); the worker keeps the full answer for an export.
 
 use serde::{Deserialize, Serialize};
-use sporadic_core::Progress;
-use sporadic_core::job::{Job, Outcome};
+use sporadic_core::job::{Job, JobOutput, Outcome};
+use sporadic_core::{Progress, SimulationReport};
+
+use super::RunnerEvent;
+
+/// A job and how much of its answer the app will draw.
+#[derive(Clone, Debug, Serialize, Deserialize, PartialEq)]
+pub struct Request {
+    pub job: Job,
+    /// Most grid points of a simulation's time series to send back (None: all).
+    #[serde(default)]
+    pub display: Option<usize>,
+}
+
+impl From<Job> for Request {
+    fn from(job: Job) -> Self {
+        Self { job, display: None }
+    }
+}
 
 #[derive(Clone, Debug, Serialize, Deserialize)]
 #[serde(tag = "type", rename_all = "snake_case")]
 pub enum ToWorker {
-    Run { id: u64, job: Box<Job> },
+    Run {
+        id: u64,
+        request: Box<Request>,
+    },
+    /// The last Monte-Carlo at full resolution, as CSV.
+    ExportSimulation {
+        id: u64,
+    },
 }
 
 #[derive(Clone, Debug, Serialize, Deserialize)]
@@ -25,36 +53,98 @@ pub enum FromWorker {
         id: u64,
         outcome: Box<Outcome>,
     },
-    /// A message the worker could not read.
+    /// The answer to an export: the CSV text, or why there is none.
+    Export {
+        id: u64,
+        csv: Result<String, String>,
+    },
+    /// A message the worker could not read, or a job that could not finish.
     Error {
         id: Option<u64>,
         message: String,
     },
 }
 
-/// Runs one job as the worker does, reporting through `send`; panics become errors.
+/// The worker's memory between requests: the last full-resolution Monte-Carlo.
+#[derive(Default)]
+pub struct WorkerState {
+    last_simulation: Option<Box<SimulationReport>>,
+}
+
+impl WorkerState {
+    /// Runs one request as the worker does, reporting through `send`; panics become errors.
+    pub fn serve(
+        &mut self,
+        id: u64,
+        request: &Request,
+        cancel: &sporadic_core::CancelToken,
+        send: &mut dyn FnMut(FromWorker),
+    ) {
+        let outcome = {
+            let mut progress = |p: Progress| send(FromWorker::Progress { id, progress: p });
+            std::panic::catch_unwind(std::panic::AssertUnwindSafe(|| {
+                sporadic_core::job::run(&request.job, cancel, &mut progress)
+            }))
+        };
+        match outcome {
+            Ok(Ok(JobOutput::Simulation(full))) => {
+                let shown = match request.display {
+                    Some(points) => Box::new(full.thinned(points)),
+                    None => full.clone(),
+                };
+                self.last_simulation = Some(full);
+                send(FromWorker::Done {
+                    id,
+                    outcome: Box::new(Ok(JobOutput::Simulation(shown))),
+                });
+            }
+            Ok(outcome) => send(FromWorker::Done {
+                id,
+                outcome: Box::new(outcome),
+            }),
+            Err(_) => send(FromWorker::Error {
+                id: Some(id),
+                message: "the computation panicked (a bug: please report it with the scenario)"
+                    .into(),
+            }),
+        }
+    }
+
+    /// The answer to [`ToWorker::ExportSimulation`].
+    pub fn export(&self, id: u64) -> FromWorker {
+        FromWorker::Export {
+            id,
+            csv: self
+                .last_simulation
+                .as_ref()
+                .map(|r| r.to_csv())
+                .ok_or_else(|| "no Monte-Carlo has run yet".to_string()),
+        }
+    }
+}
+
+/// Runs one job as the worker does, without a memory (tests).
 pub fn serve(
     id: u64,
     job: &Job,
     cancel: &sporadic_core::CancelToken,
     send: &mut dyn FnMut(FromWorker),
 ) {
-    let outcome = {
-        let mut progress = |p: Progress| send(FromWorker::Progress { id, progress: p });
-        std::panic::catch_unwind(std::panic::AssertUnwindSafe(|| {
-            sporadic_core::job::run(job, cancel, &mut progress)
-        }))
-    };
-    match outcome {
-        Ok(outcome) => send(FromWorker::Done {
-            id,
-            outcome: Box::new(outcome),
-        }),
-        Err(_) => send(FromWorker::Error {
-            id: Some(id),
-            message: "the computation panicked".into(),
-        }),
-    }
+    WorkerState::default().serve(id, &Request::from(job.clone()), cancel, send);
+}
+
+/// The event a worker message stands for (None for `Ready`).
+pub fn event_of(message: FromWorker) -> Option<RunnerEvent> {
+    Some(match message {
+        FromWorker::Ready => return None,
+        FromWorker::Progress { id, progress } => RunnerEvent::Progress { id, progress },
+        FromWorker::Done { id, outcome } => RunnerEvent::Done { id, outcome },
+        FromWorker::Export { id, csv } => RunnerEvent::Export { id, csv },
+        FromWorker::Error { id, message } => RunnerEvent::Failed {
+            id: id.unwrap_or(0),
+            message,
+        },
+    })
 }
 
 /// Encodes a message for `postMessage`.
@@ -75,7 +165,7 @@ mod tests {
     use sporadic_core::CancelToken;
     use sporadic_core::scenario::Scenario;
 
-    /// Every kind of outcome survives the worker's encoding, NaN and ∞ included.
+    /// Every kind of outcome survives the worker's encoding.
     #[test]
     fn outcomes_round_trip_through_the_worker_encoding() {
         let (scenario, _) = Scenario::from_json(include_str!("../../assets/presets/example1.json"))
@@ -84,7 +174,7 @@ mod tests {
             Job::Check {
                 scenario: scenario.clone(),
             },
-            // Infeasible: clarabel reports a NaN objective.
+            // Infeasible: the solver has no objective to report.
             Job::Synthesize {
                 scenario: scenario.clone(),
                 sampling_rate: Some(1.0),
@@ -106,15 +196,61 @@ mod tests {
             for m in sent {
                 let bytes = encode(&m).expect("encodes");
                 let back: FromWorker = decode(&bytes).expect("decodes");
-                // NaN ≠ NaN, so compare the re-encoded bytes.
                 assert_eq!(encode(&back).expect("encodes"), bytes);
             }
             let request = encode(&ToWorker::Run {
                 id: 1,
-                job: Box::new(job),
+                request: Box::new(Request::from(job)),
             })
             .expect("encodes");
             let _: ToWorker = decode(&request).expect("decodes");
         }
+    }
+
+    /// A live step's answer is what the plots draw, and the full run stays for the export.
+    #[test]
+    fn a_thinned_simulation_is_small_and_the_full_one_is_kept_for_export() {
+        let (scenario, _) = Scenario::from_json(include_str!("../../assets/presets/example1.json"))
+            .expect("preset");
+        let job = Job::Simulate {
+            scenario,
+            overrides: sporadic_core::SimulationOverrides {
+                paths: Some(60),
+                displayed_paths: Some(3),
+                ..Default::default()
+            },
+        };
+        let mut state = WorkerState::default();
+        let mut sent = Vec::new();
+        let request = Request {
+            job,
+            display: Some(400),
+        };
+        state.serve(1, &request, &CancelToken::new(), &mut |m| sent.push(m));
+        let done = sent
+            .iter()
+            .find_map(|m| match m {
+                FromWorker::Done { outcome, .. } => Some(outcome),
+                _ => None,
+            })
+            .expect("done");
+        let Ok(JobOutput::Simulation(r)) = done.as_ref() else {
+            panic!("a simulation")
+        };
+        assert!(
+            r.time.len() <= 401 && r.time.len() > 300,
+            "{}",
+            r.time.len()
+        );
+        let bytes = encode(&sent.last().expect("sent")).expect("encodes").len();
+        assert!(bytes < 200_000, "a live step sends {bytes} bytes");
+        let FromWorker::Export { csv: Ok(csv), .. } = state.export(2) else {
+            panic!("the full run is kept")
+        };
+        assert_eq!(
+            csv.lines().count(),
+            2001 + 1,
+            "full resolution: every grid time"
+        );
     }
 }

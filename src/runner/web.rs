@@ -8,13 +8,12 @@
 use std::cell::{Cell, RefCell};
 use std::rc::Rc;
 
-use sporadic_core::job::Job;
 use wasm_bindgen::JsCast as _;
 use wasm_bindgen::prelude::*;
 use web_sys::{ErrorEvent, MessageEvent, Worker, WorkerOptions, WorkerType};
 
-use super::RunnerEvent;
-use super::protocol::{FromWorker, ToWorker, decode, encode};
+use super::protocol::{FromWorker, Request, ToWorker, decode, encode, event_of};
+use super::{Backend, RunnerEvent};
 
 /// The script Trunk generates next to the worker's wasm.
 const WORKER_LOADER: &str = "./worker_loader.js";
@@ -32,13 +31,15 @@ pub struct WebBackend {
     dead: Rc<Cell<bool>>,
     inbox: Rc<RefCell<Vec<RunnerEvent>>>,
     /// The job waiting for `Ready`.
-    pending: Option<(u64, Job)>,
+    pending: Option<(u64, Request)>,
+    /// Export requests waiting for `Ready`.
+    exports: Vec<u64>,
     /// The job the worker is running.
     running: Rc<Cell<Option<u64>>>,
 }
 
 impl WebBackend {
-    pub fn new(ctx: egui::Context) -> Self {
+    pub(super) fn new(ctx: egui::Context) -> Self {
         let mut b = Self {
             ctx,
             live: None,
@@ -46,6 +47,7 @@ impl WebBackend {
             dead: Rc::new(Cell::new(false)),
             inbox: Rc::new(RefCell::new(Vec::new())),
             pending: None,
+            exports: Vec::new(),
             running: Rc::new(Cell::new(None)),
         };
         b.spawn();
@@ -79,11 +81,10 @@ impl WebBackend {
                     ready.set(true);
                     None
                 }
-                Ok(FromWorker::Progress { id, progress }) => {
-                    Some(RunnerEvent::Progress { id, progress })
-                }
                 Ok(FromWorker::Done { id, outcome }) => {
                     running.set(None);
+                    // What a job's answer costs to ship (the live-mode budget is 200 kB).
+                    log::info!("worker answer for job {id}: {} bytes", bytes.len());
                     Some(RunnerEvent::Done { id, outcome })
                 }
                 // An error without an id concerns the job the worker is running.
@@ -91,6 +92,7 @@ impl WebBackend {
                     let id = id.or_else(|| running.take());
                     id.map(|id| RunnerEvent::Failed { id, message })
                 }
+                Ok(other) => event_of(other),
                 Err(e) => running.take().map(|id| RunnerEvent::Failed {
                     id,
                     message: format!("unreadable worker message: {e}"),
@@ -142,45 +144,72 @@ impl WebBackend {
         if !self.ready.get() {
             return;
         }
-        let (Some(live), Some((id, job))) = (&self.live, self.pending.take()) else {
+        let Some(live) = &self.live else {
             return;
         };
-        match encode(&ToWorker::Run {
-            id,
-            job: Box::new(job),
-        }) {
-            Ok(bytes) => {
-                self.running.set(Some(id));
-                if let Err(e) = live
-                    .worker
-                    .post_message(&js_sys::Uint8Array::from(bytes.as_slice()))
-                {
-                    self.running.set(None);
-                    self.inbox.borrow_mut().push(RunnerEvent::Failed {
-                        id,
-                        message: format!("posting to the worker: {e:?}"),
-                    });
-                }
-            }
-            Err(e) => self.inbox.borrow_mut().push(RunnerEvent::Failed {
+        let mut messages: Vec<(u64, bool, ToWorker)> = Vec::new();
+        if let Some((id, request)) = self.pending.take() {
+            messages.push((
                 id,
-                message: format!("encoding the job: {e}"),
-            }),
+                true,
+                ToWorker::Run {
+                    id,
+                    request: Box::new(request),
+                },
+            ));
+        }
+        for id in std::mem::take(&mut self.exports) {
+            messages.push((id, false, ToWorker::ExportSimulation { id }));
+        }
+        for (id, is_run, message) in messages {
+            let failure = match encode(&message) {
+                Ok(bytes) => {
+                    if is_run {
+                        self.running.set(Some(id));
+                    }
+                    live.worker
+                        .post_message(&js_sys::Uint8Array::from(bytes.as_slice()))
+                        .err()
+                        .map(|e| format!("posting to the worker: {e:?}"))
+                }
+                Err(e) => Some(format!("encoding the request: {e}")),
+            };
+            if let Some(message) = failure {
+                if is_run {
+                    self.running.set(None);
+                }
+                let event = if is_run {
+                    RunnerEvent::Failed { id, message }
+                } else {
+                    RunnerEvent::Export {
+                        id,
+                        csv: Err(message),
+                    }
+                };
+                self.inbox.borrow_mut().push(event);
+            }
         }
     }
+}
 
-    pub fn submit(&mut self, id: u64, job: Job) {
+impl Backend for WebBackend {
+    fn submit(&mut self, id: u64, request: Request) {
         if self.live.is_none() || self.dead.get() {
             if let Some(live) = self.live.take() {
                 live.worker.terminate();
             }
             self.spawn();
         }
-        self.pending = Some((id, job));
+        self.pending = Some((id, request));
         self.flush();
     }
 
-    pub fn cancel(&mut self) {
+    fn export(&mut self, id: u64) {
+        self.exports.push(id);
+        self.flush();
+    }
+
+    fn cancel(&mut self) {
         if let Some(live) = self.live.take() {
             live.worker.terminate();
         }
@@ -189,11 +218,11 @@ impl WebBackend {
         self.spawn();
     }
 
-    pub fn ready(&self) -> bool {
+    fn ready(&self) -> bool {
         self.ready.get()
     }
 
-    pub fn drain(&mut self) -> Vec<RunnerEvent> {
+    fn drain(&mut self) -> Vec<RunnerEvent> {
         self.flush();
         std::mem::take(&mut *self.inbox.borrow_mut())
     }

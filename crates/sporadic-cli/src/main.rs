@@ -11,9 +11,7 @@ use clap::{Parser, Subcommand};
 use serde_json::{Map, Value, json};
 use sporadic_core::job::{Job, JobOutput, run, solver_identity};
 use sporadic_core::scenario::{Scenario, parse_scenario};
-use sporadic_core::{
-    CancelToken, CoreError, ErrorKind, Progress, SimulationOverrides, SimulationReport,
-};
+use sporadic_core::{CancelToken, CoreError, ErrorKind, Progress, SimulationOverrides};
 
 #[derive(Parser, Debug)]
 #[command(
@@ -344,37 +342,6 @@ fn answer(job: &Job, output: JobOutput) -> Result<Value, Failure> {
     Ok(Value::Object(out))
 }
 
-/// CSV of a simulation: one row per grid time; per component i the columns mean_e_p_i,
-/// exact_mean_e_p_i, p05_i, p50_i, p95_i (an empty cell where the exact mean is undefined).
-fn simulation_csv(r: &SimulationReport) -> String {
-    let stats = &r.observer.statistics;
-    let p = stats.mean_e_p.first().map_or(0, Vec::len);
-    let mut out = String::from("time");
-    for i in 0..p {
-        for c in ["mean_e_p", "exact_mean_e_p", "p05", "p50", "p95"] {
-            out.push_str(&format!(",{c}_{i}"));
-        }
-    }
-    out.push('\n');
-    for (k, t) in r.time.iter().enumerate() {
-        out.push_str(&format!("{t}"));
-        for i in 0..p {
-            let exact = r
-                .observer
-                .exact_mean_e_p
-                .as_ref()
-                .map_or(String::new(), |e| e[k][i].to_string());
-            let q = &stats.quantiles;
-            out.push_str(&format!(
-                ",{},{exact},{},{},{}",
-                stats.mean_e_p[k][i], q.p05[k][i], q.p50[k][i], q.p95[k][i]
-            ));
-        }
-        out.push('\n');
-    }
-    out
-}
-
 /// What the command prints on stdout.
 enum Answer {
     Json(Value),
@@ -391,7 +358,7 @@ fn execute(cli: Cli) -> Result<Answer, Failure> {
     };
     let output = run(&job, &cancel, &mut progress).map_err(|e| name_flag(e, &given))?;
     if let (true, JobOutput::Simulation(r)) = (csv, &output) {
-        return Ok(Answer::Text(simulation_csv(r)));
+        return Ok(Answer::Text(r.to_csv()));
     }
     answer(&job, output).map(Answer::Json)
 }

@@ -58,7 +58,9 @@ pub(crate) fn sparse_row_times<const FMA: bool>(
     *y = acc;
 }
 
-/// The instruction sets the batch kernels can be compiled for (x86-64).
+/// The instruction sets the batch kernels can be compiled for (x86-64; other targets use the
+/// generic kernel only).
+#[cfg(target_arch = "x86_64")]
 #[derive(Clone, Copy, Debug, PartialEq, Eq, PartialOrd, Ord)]
 pub enum SimdLevel {
     /// Plain multiply and add (SSE2 on x86-64, SIMD128 on wasm32).
@@ -72,8 +74,8 @@ pub enum SimdLevel {
 /// The best level the CPU supports, capped by the environment variable `SPORADIC_SIMD`
 /// (`generic`, `avx2`, `avx512`): for benchmarks, and for results free of fused
 /// multiply-adds (`generic`), which then agree with other machines to the last bit.
+#[cfg(target_arch = "x86_64")]
 pub fn simd_level() -> SimdLevel {
-    #[cfg(target_arch = "x86_64")]
     {
         use std::sync::OnceLock;
         static LEVEL: OnceLock<SimdLevel> = OnceLock::new();
@@ -93,9 +95,5 @@ pub fn simd_level() -> SimdLevel {
             };
             best.min(cap)
         })
-    }
-    #[cfg(not(target_arch = "x86_64"))]
-    {
-        SimdLevel::Generic
     }
 }

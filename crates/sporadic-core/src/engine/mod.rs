@@ -30,7 +30,9 @@ use crate::closed_loop::ClosedLoop;
 use crate::error::{CoreError, Result};
 use crate::progress::Progress;
 use crate::sampling::PathEvents;
-use kernels::{SimdLevel, simd_level, sparse_row_times, squared_norm_batch, step_batch};
+#[cfg(target_arch = "x86_64")]
+use kernels::{SimdLevel, simd_level};
+use kernels::{sparse_row_times, squared_norm_batch, step_batch};
 use propagator::{Propagator, SparseRows};
 
 /// Paths per batch (the width of the vectorized kernel).

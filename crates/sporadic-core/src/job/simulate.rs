@@ -110,6 +110,104 @@ pub struct SimulationReport {
     pub notes: Vec<String>,
 }
 
+/// Keeps the rows `keep` of a per-time series.
+fn pick<T: Clone>(series: &mut Vec<T>, keep: &[usize]) {
+    *series = keep
+        .iter()
+        .filter_map(|&k| series.get(k).cloned())
+        .collect();
+}
+
+impl FrontEndReport {
+    fn thin(&mut self, keep: &[usize]) {
+        let st = &mut self.statistics;
+        pick(&mut st.mean_e_p, keep);
+        if let Some(s) = st.stderr_e_p.as_mut() {
+            pick(s, keep);
+        }
+        pick(&mut st.quantiles.p05, keep);
+        pick(&mut st.quantiles.p50, keep);
+        pick(&mut st.quantiles.p95, keep);
+        if let Some(e) = self.exact_mean_e_p.as_mut() {
+            pick(e, keep);
+        }
+        for d in &mut self.displayed {
+            for series in [&mut d.e_p, &mut d.y_p, &mut d.y_w, &mut d.u, &mut d.x_p] {
+                pick(series, keep);
+            }
+        }
+    }
+}
+
+impl SimulationReport {
+    /// The same answer on at most `points + 1` grid times (every k-th time, the last one
+    /// always): what a plot of that width can draw. Samples, jumps and statistics of gaps are
+    /// kept whole; every value kept is the exact one at its time.
+    pub fn thinned(&self, points: usize) -> SimulationReport {
+        let n = self.time.len();
+        let mut out = self.clone();
+        let points = points.max(2);
+        if n <= points + 1 {
+            return out;
+        }
+        let k = (n - 1).div_ceil(points);
+        let mut keep: Vec<usize> = (0..n).step_by(k).collect();
+        if keep.last() != Some(&(n - 1)) {
+            keep.push(n - 1);
+        }
+        pick(&mut out.time, &keep);
+        out.observer.thin(&keep);
+        if let Some(b) = out.baseline.as_mut() {
+            b.thin(&keep);
+        }
+        for series in [
+            &mut out.ms_chi_tilde_mc,
+            &mut out.ms_chi_tilde_exact,
+            &mut out.ms_x_tilde_mc,
+            &mut out.ms_x_tilde_exact,
+            &mut out.certificate_bound,
+        ]
+        .into_iter()
+        .flatten()
+        {
+            pick(series, &keep);
+        }
+        out
+    }
+
+    /// The answer as CSV (docs/scenario.md): one row per grid time, `time`, then for each
+    /// component i `mean_e_p_i, exact_mean_e_p_i, p05_i, p50_i, p95_i` (an empty exact cell
+    /// outside the theory).
+    pub fn to_csv(&self) -> String {
+        let stats = &self.observer.statistics;
+        let p = stats.mean_e_p.first().map_or(0, Vec::len);
+        let mut out = String::from("time");
+        for i in 0..p {
+            for c in ["mean_e_p", "exact_mean_e_p", "p05", "p50", "p95"] {
+                out.push_str(&format!(",{c}_{i}"));
+            }
+        }
+        out.push('\n');
+        for (k, t) in self.time.iter().enumerate() {
+            out.push_str(&format!("{t}"));
+            for i in 0..p {
+                let exact = self
+                    .observer
+                    .exact_mean_e_p
+                    .as_ref()
+                    .map_or(String::new(), |e| e[k][i].to_string());
+                let q = &stats.quantiles;
+                out.push_str(&format!(
+                    ",{},{exact},{},{},{}",
+                    stats.mean_e_p[k][i], q.p05[k][i], q.p50[k][i], q.p95[k][i]
+                ));
+            }
+            out.push('\n');
+        }
+        out
+    }
+}
+
 /// Exact E[e_p] on the run's grid when the process is the theory's (Poisson).
 fn exact_mean_if_poisson(
     cl: &ClosedLoop,

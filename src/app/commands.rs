@@ -1,0 +1,112 @@
+//! What the UI asks for. Panels draw and return commands; the app applies them after the
+//! frame is drawn, so no action fires mid-draw and every action has one place where it runs.
+
+/// The computations a user can start.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Action {
+    Check,
+    Synthesize,
+    MaxDecay,
+    MinRate,
+    Curve,
+    Verify,
+    Simulate,
+    /// A quick synthesis and small Monte-Carlo after λ or γ moved.
+    Live,
+}
+
+impl Action {
+    /// The button's label.
+    pub fn label(self) -> &'static str {
+        match self {
+            Action::Check => "Check",
+            Action::Synthesize => "Synthesize",
+            Action::MaxDecay => "Max γ",
+            Action::MinRate => "Min λ",
+            Action::Curve => "λ(γ) curve",
+            Action::Verify => "Verify",
+            Action::Simulate => "Monte-Carlo",
+            Action::Live => "Live step",
+        }
+    }
+
+    /// The key that starts it when no text field has the keyboard.
+    pub fn key(self) -> Option<egui::Key> {
+        Some(match self {
+            Action::Check => egui::Key::C,
+            Action::Synthesize => egui::Key::S,
+            Action::MaxDecay => egui::Key::G,
+            Action::MinRate => egui::Key::L,
+            Action::Curve => egui::Key::K,
+            Action::Verify => egui::Key::V,
+            Action::Simulate => egui::Key::M,
+            Action::Live => return None,
+        })
+    }
+
+    /// What it does, one line.
+    pub fn help(self) -> &'static str {
+        match self {
+            Action::Check => "assumptions, regulator equations, regulator and 𝔄_c",
+            Action::Synthesize => "Q, W from LMI (23) at (λ, γ), verified by the exact rate",
+            Action::MaxDecay => "largest certified γ at λ",
+            Action::MinRate => "smallest certified λ for γ",
+            Action::Curve => "λ_min over a γ grid, with the bound every design obeys",
+            Action::Verify => "exact mean-square verdict for the given (Q, W)",
+            Action::Simulate => {
+                "simulate paths exactly; the observer is the given one or a synthesized one"
+            }
+            Action::Live => "re-synthesize and simulate a few paths after λ or γ moved",
+        }
+    }
+
+    /// The buttons of the actions panel, in order.
+    pub const BUTTONS: [Action; 7] = [
+        Action::Check,
+        Action::Synthesize,
+        Action::Verify,
+        Action::Simulate,
+        Action::MaxDecay,
+        Action::MinRate,
+        Action::Curve,
+    ];
+}
+
+/// Everything a panel can ask the app to do.
+#[derive(Clone, Debug, PartialEq)]
+pub enum Command {
+    Run(Action),
+    /// Check, then Verify (a given design) or Synthesize, then a Monte-Carlo.
+    RunAll,
+    Cancel,
+    LoadPreset(&'static str),
+    OpenFile,
+    SaveScenario,
+    CopyShareLink,
+    ExportPlottedSeries,
+    ExportSimulation,
+    Screenshot,
+    Undo,
+    Redo,
+    ResetLayout,
+    SetTheme(super::settings::Theme),
+    ShowWelcome(bool),
+    ShowShortcuts(bool),
+    /// Close the welcome card and put the keyboard in the first matrix.
+    EditMatrices,
+    ShowTab(super::settings::Tab),
+    DismissError,
+}
+
+/// Keyboard shortcuts of the menus, shown beside their entries.
+pub mod shortcuts {
+    use egui::{Key, KeyboardShortcut, Modifiers};
+
+    pub const UNDO: KeyboardShortcut = KeyboardShortcut::new(Modifiers::COMMAND, Key::Z);
+    pub const REDO: KeyboardShortcut =
+        KeyboardShortcut::new(Modifiers::COMMAND.plus(Modifiers::SHIFT), Key::Z);
+    pub const REDO_Y: KeyboardShortcut = KeyboardShortcut::new(Modifiers::COMMAND, Key::Y);
+    pub const OPEN: KeyboardShortcut = KeyboardShortcut::new(Modifiers::COMMAND, Key::O);
+    pub const RUN_ALL: KeyboardShortcut = KeyboardShortcut::new(Modifiers::NONE, Key::R);
+    pub const CANCEL: KeyboardShortcut = KeyboardShortcut::new(Modifiers::NONE, Key::Escape);
+}

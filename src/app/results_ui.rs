@@ -1,0 +1,677 @@
+//! The two result pages.
+//!
+//! - Plots: a verdict strip on the observer the plots use (its exact rate, red when it is not
+//!   mean-square stable, with the preset's note on why), then the Monte-Carlo plots and the
+//!   λ(γ) curve.
+//! - Results: the assumption report, the regulator's matrices (copyable as JSON, MATLAB and
+//!   NumPy text), Q and W with the certified γ next to the exact rate, the solver's
+//!   diagnostics, and a verdict for a given design.
+//!
+//! Every answer carries the editor revision it was computed on; one computed on an earlier
+//! scenario is marked stale with what it was computed for. Numbers show four significant
+//! digits; hovering shows all of them and clicking copies them.
+
+use egui::{Color32, RichText};
+use sporadic_core::job::{CheckReport, VerifyReport};
+use sporadic_core::scenario::Rows;
+use sporadic_core::synthesis::SynthesisReport;
+
+use super::editor::Editor;
+use super::format::{number_ui, short, short_opt};
+use super::layout::LayoutProbe;
+use super::matrix_text::{to_matlab, to_numpy};
+use super::plots::{self, PlotCtx};
+use super::presets;
+use super::results::{Results, Stamped};
+
+pub const GOOD: Color32 = Color32::from_rgb(20, 130, 50);
+pub const BAD: Color32 = Color32::from_rgb(200, 40, 30);
+pub const WARN: Color32 = Color32::from_rgb(170, 110, 0);
+
+/// `[a b; c d]` with four significant digits.
+fn short_matrix(m: &Rows) -> String {
+    let rows: Vec<String> = m
+        .iter()
+        .map(|r| r.iter().map(|v| short(*v)).collect::<Vec<_>>().join(" "))
+        .collect();
+    format!("[{}]", rows.join("; "))
+}
+
+/// A matrix shown with four digits per entry (wrapped), every digit on hover, and copy
+/// buttons for its three full-precision text forms.
+pub fn matrix_ui(ui: &mut egui::Ui, name: &str, m: &Rows) {
+    ui.horizontal_wrapped(|ui| {
+        let full = to_matlab(m);
+        ui.add(
+            egui::Label::new(RichText::new(format!("{name} = {}", short_matrix(m))).monospace())
+                .wrap(),
+        )
+        .on_hover_text(&full);
+        if ui
+            .small_button("MATLAB")
+            .on_hover_text("copy as MATLAB text")
+            .clicked()
+        {
+            ui.ctx().copy_text(format!("{name} = {full};"));
+        }
+        if ui
+            .small_button("NumPy")
+            .on_hover_text("copy as NumPy text")
+            .clicked()
+        {
+            ui.ctx().copy_text(format!("{name} = {}", to_numpy(m)));
+        }
+        if ui
+            .small_button("JSON")
+            .on_hover_text("copy as JSON rows")
+            .clicked()
+        {
+            ui.ctx()
+                .copy_text(serde_json::to_string(m).unwrap_or_default());
+        }
+    });
+}
+
+/// A wrapped line of text.
+fn line(ui: &mut egui::Ui, text: impl Into<egui::WidgetText>) {
+    ui.add(egui::Label::new(text).wrap());
+}
+
+/// A label and a number (four digits, hover for all, click to copy).
+fn value(ui: &mut egui::Ui, label: &str, x: f64) {
+    ui.label(label);
+    number_ui(ui, x);
+}
+
+/// "stale" marking of an answer computed on another revision.
+fn stale_note<T>(ui: &mut egui::Ui, answer: &Stamped<T>, revision: u64) -> bool {
+    let stale = answer.revision != revision;
+    if stale {
+        line(
+            ui,
+            RichText::new(format!(
+                "⚠ stale: computed for the {} before the scenario changed; run it again",
+                answer.label
+            ))
+            .color(WARN),
+        );
+    }
+    stale
+}
+
+fn section<T>(
+    ui: &mut egui::Ui,
+    title: &str,
+    answer: &Stamped<T>,
+    revision: u64,
+    open: bool,
+    body: impl FnOnce(&mut egui::Ui, &T),
+) {
+    let stale = answer.revision != revision;
+    let title = if stale {
+        format!("{title} (stale)")
+    } else {
+        title.to_string()
+    };
+    egui::CollapsingHeader::new(title)
+        .id_salt(("result", title_salt(&answer.label)))
+        .default_open(open)
+        .show(ui, |ui| {
+            stale_note(ui, answer, revision);
+            body(ui, &answer.report);
+        });
+}
+
+fn title_salt(label: &str) -> String {
+    label.split(' ').next().unwrap_or(label).to_string()
+}
+
+pub fn results_ui(ui: &mut egui::Ui, r: &Results, revision: u64, probe: &mut LayoutProbe) {
+    let start = ui.cursor().min;
+    if r.is_empty() {
+        ui.label("Nothing computed yet: press ▶ Run all (R), or one of the actions.");
+    }
+    if let Some(c) = &r.check {
+        section(ui, "Assumptions and regulator", c, revision, true, check_ui);
+    }
+    if let Some(v) = &r.verify {
+        section(
+            ui,
+            "Verification of the given design",
+            v,
+            revision,
+            true,
+            verify_ui,
+        );
+    }
+    if let Some(s) = &r.synthesis {
+        section(ui, "Synthesis (LMI 23)", s, revision, true, |ui, s| {
+            synthesis_ui(ui, s, "at the requested (λ, γ)")
+        });
+    }
+    if let Some(m) = &r.max_decay {
+        section(ui, "Largest γ at λ", m, revision, true, |ui, m| {
+            ui.horizontal_wrapped(|ui| {
+                ui.label(format!("γ_max(λ = {}) =", short(m.design.sampling_rate)));
+                match m.decay_rate_max {
+                    Some(g) => {
+                        number_ui(ui, g);
+                    }
+                    None => {
+                        ui.label("none certified");
+                    }
+                }
+                ui.label("; no design exceeds");
+                number_ui(ui, m.necessary_decay_rate);
+            });
+            if let Some([lo, hi]) = m.decay_rate_bracket {
+                line(ui, format!("bracket [{}, {}]", short(lo), short(hi)));
+            }
+            if let Some(s) = &m.stopped {
+                line(ui, RichText::new(s).color(WARN));
+            }
+            line(
+                ui,
+                format!(
+                    "{} certified bisection steps of {}",
+                    m.steps.iter().filter(|s| s.certified).count(),
+                    m.steps.len()
+                ),
+            );
+            synthesis_ui(ui, &m.design, "at γ_max");
+        });
+    }
+    if let Some(m) = &r.min_rate {
+        section(ui, "Smallest λ for γ", m, revision, true, |ui, m| {
+            ui.horizontal_wrapped(|ui| {
+                ui.label(format!("λ_min(γ = {}) =", short(m.design.decay_rate)));
+                match m.sampling_rate_min {
+                    Some(l) => {
+                        number_ui(ui, l);
+                    }
+                    None => {
+                        ui.label("none certified");
+                    }
+                }
+                ui.label("; every design needs at least");
+                number_ui(ui, m.necessary_sampling_rate);
+            });
+            if let Some([lo, hi]) = m.sampling_rate_bracket {
+                line(
+                    ui,
+                    format!(
+                        "bracket [{}, {}]; proven lower bound of the LMI {}; method: {}",
+                        short(lo),
+                        short(hi),
+                        short(m.sampling_rate_lower_bound),
+                        m.method
+                    ),
+                );
+            }
+            if let Some(s) = &m.stopped {
+                line(ui, RichText::new(s).color(WARN));
+            }
+            synthesis_ui(ui, &m.design, "at λ_min");
+        });
+    }
+    if let Some(c) = &r.curve {
+        section(ui, "λ(γ) curve", c, revision, false, |ui, c| {
+            egui::Grid::new("curve_table").striped(true).show(ui, |ui| {
+                for h in ["γ", "λ_min (LMI)", "exact rate", "bound", "solves"] {
+                    ui.strong(h);
+                }
+                ui.end_row();
+                for p in &c.points {
+                    number_ui(ui, p.decay_rate);
+                    ui.label(short_opt(p.sampling_rate_min));
+                    ui.label(short_opt(p.ms_decay_rate));
+                    number_ui(ui, p.necessary_sampling_rate);
+                    ui.label(p.solves.to_string());
+                    ui.end_row();
+                }
+            });
+        });
+    }
+    if let Some(s) = &r.simulation {
+        section(ui, "Monte-Carlo", s, revision, true, |ui, s| {
+            line(
+                ui,
+                format!(
+                    "{} paths over {} s (step {} s), seed {}, process {}{}; observer {}",
+                    s.paths,
+                    short(s.horizon),
+                    short(s.step),
+                    s.seed,
+                    s.process.name(),
+                    if s.outside_theory {
+                        " — outside the theory"
+                    } else {
+                        ""
+                    },
+                    s.observer_source,
+                ),
+            );
+            ui.horizontal_wrapped(|ui| {
+                value(
+                    ui,
+                    "exact mean-square rate of the observer",
+                    s.ms_decay_rate,
+                );
+                value(ui, "; longest inter-sample gap [s]", s.max_gap);
+                ui.label(format!("over {} gaps", s.gap_histogram.samples));
+            });
+            for n in &s.notes {
+                line(ui, RichText::new(n).italics());
+            }
+        });
+    }
+    let end = ui.cursor().min;
+    probe.record_scrolled(
+        ui,
+        "results",
+        egui::Rect::from_min_max(start, egui::pos2(ui.max_rect().max.x, end.y)),
+    );
+}
+
+fn verify_ui(ui: &mut egui::Ui, v: &VerifyReport) {
+    let color = if v.mean_square_stable { GOOD } else { BAD };
+    line(ui, RichText::new(&v.verdict).color(color).strong());
+    ui.horizontal_wrapped(|ui| {
+        value(ui, "exact mean-square rate of χ̃", v.ms_decay_rate);
+        value(ui, "; full loop", v.full_loop_ms_decay_rate);
+        value(ui, "; mean rate", v.mean_decay_rate);
+    });
+    ui.horizontal_wrapped(|ui| {
+        value(ui, "β = decay of 𝔄_c", v.extended_closed_loop_decay);
+        value(
+            ui,
+            &format!(
+                "; the best any (Q, W) can do at λ = {}",
+                short(v.sampling_rate)
+            ),
+            v.best_possible_ms_decay_rate,
+        );
+    });
+    for n in &v.notes {
+        line(ui, RichText::new(n).italics());
+    }
+}
+
+fn check_ui(ui: &mut egui::Ui, c: &CheckReport) {
+    for a in &c.assumptions {
+        let (mark, color) = match (a.holds, a.blocking) {
+            (true, _) => ("✔", GOOD),
+            (false, true) => ("✘", BAD),
+            (false, false) => ("⚠", WARN),
+        };
+        ui.horizontal_wrapped(|ui| {
+            ui.label(RichText::new(mark).color(color).strong());
+            ui.strong(&a.name);
+            ui.add(egui::Label::new(&a.detail).wrap());
+        });
+    }
+    let d = &c.dimensions;
+    let opt = |x: Option<usize>| x.map_or("—".into(), |x| x.to_string());
+    line(
+        ui,
+        format!(
+            "n_p = {}, m = {}, p = {}, q = {}, n_ζ = {}, n_z = {}, n = {}",
+            d.n_p,
+            d.m,
+            d.p,
+            d.q,
+            opt(d.n_zeta),
+            opt(d.n_z),
+            opt(d.n)
+        ),
+    );
+    if let Some(e) = &c.design_error {
+        line(ui, RichText::new(e).color(BAD));
+    }
+    if let Some(beta) = c.extended_closed_loop_decay {
+        let color = if beta > 0.0 { GOOD } else { BAD };
+        ui.horizontal_wrapped(|ui| {
+            ui.label(
+                RichText::new(format!(
+                    "𝔄_c {} with decay β =",
+                    if beta > 0.0 { "Hurwitz" } else { "NOT Hurwitz" }
+                ))
+                .color(color),
+            )
+            .on_hover_text(
+                "𝔄_c = 𝔄 + 𝔅_c H2: the extended closed loop with continuous measurement; \
+                 must be Hurwitz (Property 2)",
+            );
+            number_ui(ui, beta);
+        });
+    }
+    if let Some(a) = c.extended_abscissa {
+        ui.horizontal_wrapped(|ui| {
+            value(ui, "max Re eig 𝔄 =", a);
+            ui.label(": every observer needs λ ≥ γ +");
+            number_ui(ui, 2.0 * a);
+        });
+    }
+    if let Some(re) = &c.regulator_equations {
+        line(
+            ui,
+            format!(
+                "regulator equations: residual {}, {}",
+                short(re.residual),
+                if re.unique {
+                    "unique"
+                } else {
+                    "least-norm (not unique)"
+                }
+            ),
+        );
+        matrix_ui(ui, "X_p", &re.x_p);
+        matrix_ui(ui, "R", &re.steady_state_input);
+    }
+    if let Some(d) = &c.design {
+        ui.separator();
+        line(
+            ui,
+            format!(
+                "internal model ({}), minimal polynomial coefficients [{}]",
+                if d.internal_model_automatic {
+                    "automatic"
+                } else {
+                    "given"
+                },
+                d.minimal_polynomial
+                    .iter()
+                    .map(|c| short(*c))
+                    .collect::<Vec<_>>()
+                    .join(", ")
+            ),
+        );
+        for (k, m) in &d.internal_model {
+            matrix_ui(ui, k, m);
+        }
+        line(
+            ui,
+            format!(
+                "stabilizer ({}): decay of A + B C_ζ {}, of A − B_ζ C {}",
+                if d.stabilizer_automatic {
+                    "shifted LQR"
+                } else {
+                    "given"
+                },
+                short(d.control_decay),
+                short(d.estimation_decay)
+            ),
+        );
+        for (k, m) in &d.stabilizer {
+            matrix_ui(ui, &format!("{k}_ζ"), m);
+        }
+        if let Some(p1) = &d.property1 {
+            line(
+                ui,
+                format!(
+                    "Property 1: ‖H1 X_M − F_p‖ = {}, ‖Z S − G1 Z‖ = {}",
+                    short(p1.output_residual),
+                    short(p1.internal_model_residual)
+                ),
+            );
+        }
+    }
+}
+
+fn synthesis_ui(ui: &mut egui::Ui, s: &SynthesisReport, what: &str) {
+    if s.feasible {
+        ui.horizontal_wrapped(|ui| {
+            ui.label(
+                RichText::new(format!(
+                    "feasible {what}: λ = {}, γ = {} certified",
+                    short(s.sampling_rate),
+                    short(s.decay_rate)
+                ))
+                .color(GOOD)
+                .strong(),
+            );
+            ui.label("→ exact mean-square rate");
+            ui.label(short_opt(s.ms_decay_rate))
+                .on_hover_text(s.ms_decay_rate.map_or("—".into(), super::format::full));
+            ui.label(format!(
+                "(full loop {})",
+                short_opt(s.full_loop_ms_decay_rate)
+            ));
+            let verified = if s.verified {
+                RichText::new("verified by the exact rate").color(GOOD)
+            } else {
+                RichText::new("NOT confirmed by the exact rate").color(BAD)
+            };
+            ui.label(verified);
+        });
+    } else {
+        line(
+            ui,
+            RichText::new(format!(
+                "infeasible {what}: λ = {}, γ = {} (no certified point)",
+                short(s.sampling_rate),
+                short(s.decay_rate)
+            ))
+            .color(BAD),
+        );
+    }
+    if let Some(q) = &s.q {
+        matrix_ui(ui, "Q", q);
+    }
+    if let Some(w) = &s.w {
+        matrix_ui(ui, "W", w);
+    }
+    if let Some(c) = &s.certificate {
+        line(
+            ui,
+            format!(
+                "certificate: max eig LMI = {} (≤ −ε/2 = {}), eig P ∈ [{}, {}], cond(P) = {}",
+                short(c.lmi_max_eigenvalue),
+                short(-0.5 * s.margin),
+                short(c.p_min_eigenvalue),
+                short(c.p_max_eigenvalue),
+                short_opt(c.condition_number)
+            ),
+        );
+    }
+    let sv = &s.solver;
+    ui.add(
+        egui::Label::new(
+            RichText::new(format!(
+                "{} {}: {} in {} iterations, residuals {} / {}, {}",
+                sv.solver,
+                sv.solver_version,
+                sv.status,
+                sv.iterations,
+                short_opt(sv.primal_residual),
+                short_opt(sv.dual_residual),
+                super::format::seconds(sv.solve_time)
+            ))
+            .small(),
+        )
+        .wrap(),
+    )
+    .on_hover_text(&s.normalization);
+}
+
+/// The verdict on the observer the plots use: green with its exact rate when it is
+/// mean-square stable, red with why when it is not (and the preset's note on the printed
+/// design), so a Monte-Carlo of a broken design is never shown as if it were fine.
+fn design_strip_ui(
+    ui: &mut egui::Ui,
+    results: &Results,
+    editor: &Editor,
+    preset: Option<&'static str>,
+) {
+    let revision = editor.revision();
+    let fresh = |r: u64| r == revision;
+    // The verdict on the given design, if one was verified on this scenario.
+    if let Some(v) = results.verify.as_ref().filter(|v| fresh(v.revision)) {
+        let color = if v.report.mean_square_stable {
+            GOOD
+        } else {
+            BAD
+        };
+        let head = if v.report.mean_square_stable {
+            "The given observer (Q, W) is mean-square stable"
+        } else {
+            "The given observer (Q, W) is NOT mean-square stable"
+        };
+        egui::Frame::group(ui.style()).show(ui, |ui| {
+            line(ui, RichText::new(head).color(color).strong());
+            line(ui, RichText::new(&v.report.verdict).color(color));
+            if let Some(note) = preset
+                .filter(|k| presets::observer_is_the_presets(k, &editor.last_valid))
+                .and_then(presets::note)
+            {
+                line(
+                    ui,
+                    RichText::new(note).color(if v.report.mean_square_stable {
+                        GOOD
+                    } else {
+                        BAD
+                    }),
+                );
+            }
+        });
+        return;
+    }
+    if let Some(s) = results.synthesis.as_ref().filter(|s| fresh(s.revision)) {
+        let r = &s.report;
+        let (color, text) = if r.feasible && r.verified {
+            (
+                GOOD,
+                format!(
+                    "Observer synthesized at λ = {}, γ = {}: certified, and verified by its exact \
+                     mean-square rate {} ≥ γ",
+                    short(r.sampling_rate),
+                    short(r.decay_rate),
+                    short_opt(r.ms_decay_rate)
+                ),
+            )
+        } else if r.feasible {
+            (
+                BAD,
+                format!(
+                    "The LMI returned a point at λ = {}, γ = {} but its exact rate {} does not \
+                     confirm it: not shown as valid",
+                    short(r.sampling_rate),
+                    short(r.decay_rate),
+                    short_opt(r.ms_decay_rate)
+                ),
+            )
+        } else {
+            (
+                BAD,
+                format!(
+                    "No certified observer at λ = {}, γ = {}: raise λ or lower γ (Min λ finds the \
+                     smallest λ)",
+                    short(r.sampling_rate),
+                    short(r.decay_rate)
+                ),
+            )
+        };
+        line(ui, RichText::new(text).color(color));
+    }
+}
+
+/// The plots page.
+pub fn plots_page_ui(
+    ui: &mut egui::Ui,
+    results: &Results,
+    editor: &Editor,
+    preset: Option<&'static str>,
+    pc: &mut PlotCtx<'_>,
+) {
+    let revision = editor.revision();
+    design_strip_ui(ui, results, editor, preset);
+    if let Some(sim) = &results.simulation {
+        stale_note(ui, sim, revision);
+        let s = &sim.report;
+        if s.ms_decay_rate < 0.0 {
+            line(
+                ui,
+                RichText::new(format!(
+                    "The observer used ({}) has exact mean-square rate {} < 0: E‖χ̃‖² grows, \
+                     and so do these paths.",
+                    s.observer_source,
+                    short(s.ms_decay_rate)
+                ))
+                .color(BAD)
+                .strong(),
+            );
+        }
+        title(
+            ui,
+            "Regulated error e_p: paths, Monte-Carlo mean and 5–95 % band, exact mean",
+            "e_p = y_p − y_w; the exact mean solves a linear ODE (Poisson sampling)",
+        );
+        plots::e_p_plot_ui(ui, s, pc);
+        title(
+            ui,
+            "y_p against y_w for one path: the samples as dots, the unmeasured part dashed",
+            "the controller sees y_p only at the dots",
+        );
+        plots::tracking_plot_ui(ui, s, pc);
+        title(
+            ui,
+            "Second moment of the estimation error E‖χ̃‖² (log): Monte-Carlo, exact, LMI bound",
+            "χ̃ is the hybrid observer's estimation error; γ is its guaranteed mean-square decay",
+        );
+        plots::second_moment_plot_ui(ui, s, pc);
+        let two_columns = ui.available_width() > 820.0;
+        let half = |ui: &mut egui::Ui, pc: &mut PlotCtx<'_>, first: bool| {
+            if first {
+                title(
+                    ui,
+                    "Inter-sample gaps",
+                    "exponential with mean 1/λ under Poisson sampling",
+                );
+                plots::gaps_plot_ui(ui, s, pc);
+            } else {
+                title(ui, "Control input u and plant states of one path", "");
+                plots::input_states_plot_ui(ui, s, pc);
+            }
+        };
+        if two_columns {
+            ui.columns(2, |cols| {
+                let (a, b) = cols.split_at_mut(1);
+                half(&mut a[0], pc, true);
+                half(&mut b[0], pc, false);
+            });
+        } else {
+            half(ui, pc, true);
+            half(ui, pc, false);
+        }
+    } else {
+        ui.add_space(20.0);
+        line(
+            ui,
+            "Press ▶ Run all (R) or Monte-Carlo (M) to see the paths, or turn on live mode.",
+        );
+    }
+    if let Some(curve) = &results.curve {
+        stale_note(ui, curve, revision);
+        let s = &editor.last_valid;
+        let current = (
+            s.synthesis
+                .as_ref()
+                .and_then(|x| x.decay_rate)
+                .unwrap_or(0.0),
+            s.sampling.rate,
+        );
+        title(
+            ui,
+            "λ(γ): LMI minimum sampling rate, the bound for every design, the exact rate of each design",
+            "each LMI point is a design certified at (γ, λ); its exact rate is never below γ",
+        );
+        plots::curve_plot_ui(ui, &curve.report, current, pc);
+    }
+}
+
+fn title(ui: &mut egui::Ui, text: &str, hover: &str) {
+    let r = ui.add(egui::Label::new(RichText::new(text).strong()).wrap());
+    if !hover.is_empty() {
+        r.on_hover_text(hover);
+    }
+}

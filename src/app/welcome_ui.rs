@@ -1,0 +1,57 @@
+//! The welcome card of a first visit: what the system is, in two sentences, and where to go.
+//! Dismissed once, it stays closed (Help → Welcome reopens it).
+
+use super::commands::Command;
+
+pub fn welcome_ui(ctx: &egui::Context, commands: &mut Vec<Command>) {
+    let width = (ctx.content_rect().width() - 32.0).clamp(240.0, 460.0);
+    let mut open = true;
+    egui::Window::new("Welcome")
+        .id(egui::Id::unique("welcome"))
+        .open(&mut open)
+        .collapsible(false)
+        .resizable(false)
+        .default_width(width)
+        .max_width(width)
+        .anchor(egui::Align2::CENTER_CENTER, egui::Vec2::ZERO)
+        .show(ctx, |ui| {
+            ui.heading("Sporadic");
+            ui.add(
+                egui::Label::new(
+                    "A plant must track a reference although its output is measured only at \
+                     random instants — a Poisson process of rate λ. Between samples a hybrid \
+                     observer predicts the output and resets at each sample; LMI (23) of the \
+                     paper chooses its gains (Q, W) so the estimation error decays in mean \
+                     square at rate γ.",
+                )
+                .wrap(),
+            );
+            ui.add_space(4.0);
+            ui.add(
+                egui::Label::new(
+                    egui::RichText::new(
+                        "Example 1 of the paper is loaded and has been run: the plots show its \
+                         Monte-Carlo paths next to the exact mean.",
+                    )
+                    .small(),
+                )
+                .wrap(),
+            );
+            ui.add_space(8.0);
+            ui.horizontal_wrapped(|ui| {
+                if ui
+                    .button("Edit the matrices")
+                    .on_hover_text("the editor: plant, exosystem, λ and γ")
+                    .clicked()
+                {
+                    commands.push(Command::EditMatrices);
+                }
+                if ui.button("Close").clicked() {
+                    commands.push(Command::ShowWelcome(false));
+                }
+            });
+        });
+    if !open {
+        commands.push(Command::ShowWelcome(false));
+    }
+}

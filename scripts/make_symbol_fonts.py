@@ -27,7 +27,7 @@ for path in glob.glob(str(ROOT / "src/**/*.rs"), recursive=True) + glob.glob(str
             chars |= {c for c in s if ord(c) > 127}
 # Greek, sub/superscripts, arrows and the usual operators, whether used today or not.
 chars |= {chr(c) for c in list(range(0x391, 0x3CA)) + list(range(0x2070, 0x209D)) + list(range(0x2190, 0x21A0))}
-chars |= set("∈∉∑∏√∞≈≠≤≥±×÷−∂∇⊗⊕‖⪯⪰·…✓✗✔✘⚠▸▾◂▴•°▶◀■●○⏸⏵⏹↻↺")
+chars |= set("∈∉∑∏√∞≈≠≤≥±×÷−∂∇⊗⊕‖⪯⪰·…✓✗✔✘⚠▸▾◂▴•°▶◀■●○↻↺")
 
 
 def build(source, out, wanted):

@@ -716,3 +716,51 @@ fn work_beyond_the_limits_is_refused_with_the_field_named_and_the_edits_kept() {
         "the edit is kept"
     );
 }
+
+/// Every non-ASCII character in the app's and the core's string literals (and the lessons)
+/// has a glyph in the installed fonts: a missing one is drawn as a box (or, in debug, stops
+/// the frame). scripts/make_symbol_fonts.py rebuilds the bundled subsets when this fails.
+#[test]
+fn every_character_the_app_shows_has_a_glyph() {
+    fn sources(dir: &std::path::Path, out: &mut Vec<std::path::PathBuf>) {
+        for entry in std::fs::read_dir(dir).expect("readable").flatten() {
+            let path = entry.path();
+            if path.is_dir() {
+                sources(&path, out);
+            } else if path.extension().is_some_and(|e| e == "rs" || e == "json") {
+                out.push(path);
+            }
+        }
+    }
+    let root = std::path::Path::new(env!("CARGO_MANIFEST_DIR"));
+    let mut files = Vec::new();
+    for dir in ["src", "crates/sporadic-core/src", "assets/lessons"] {
+        sources(&root.join(dir), &mut files);
+    }
+    let mut chars = std::collections::BTreeSet::new();
+    for file in &files {
+        let text = std::fs::read_to_string(file).expect("utf-8");
+        for line in text.lines() {
+            // Characters inside string literals only (comments may hold anything).
+            for (k, part) in line.split('"').enumerate() {
+                if k % 2 == 1 {
+                    chars.extend(part.chars().filter(|c| *c as u32 > 127));
+                }
+            }
+        }
+    }
+    assert!(
+        chars.len() > 40,
+        "the scan found the app's symbols: {}",
+        chars.len()
+    );
+    let h = returning([400.0, 300.0]);
+    let missing: String = chars
+        .iter()
+        .filter(|c| {
+            !h.ctx
+                .fonts_mut(|f| f.has_glyph(&egui::FontId::proportional(14.0), **c))
+        })
+        .collect();
+    assert!(missing.is_empty(), "no glyph for {missing:?}");
+}

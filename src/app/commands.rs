@@ -96,6 +96,17 @@ pub enum Command {
     EditMatrices,
     ShowTab(super::settings::Tab),
     DismissError,
+    /// Start the built-in tour of the paper.
+    StartTour,
+    /// Go to step i of the lesson being followed.
+    LessonGo(usize),
+    LessonEnd,
+    /// Play (or pause) the first displayed path through time.
+    Play(bool),
+    /// Put the time cursor at t (seconds).
+    Scrub(f64),
+    SelectBlock(super::diagram_ui::Block),
+    ShowMath(bool),
 }
 
 /// Keyboard shortcuts of the menus, shown beside their entries.
@@ -109,4 +120,12 @@ pub mod shortcuts {
     pub const OPEN: KeyboardShortcut = KeyboardShortcut::new(Modifiers::COMMAND, Key::O);
     pub const RUN_ALL: KeyboardShortcut = KeyboardShortcut::new(Modifiers::NONE, Key::R);
     pub const CANCEL: KeyboardShortcut = KeyboardShortcut::new(Modifiers::NONE, Key::Escape);
+    /// A presenter's remote sends PageDown / PageUp.
+    pub const NEXT_STEP: KeyboardShortcut = KeyboardShortcut::new(Modifiers::NONE, Key::PageDown);
+    pub const PREVIOUS_STEP: KeyboardShortcut = KeyboardShortcut::new(Modifiers::NONE, Key::PageUp);
+    pub const NEXT_STEP_ARROW: KeyboardShortcut =
+        KeyboardShortcut::new(Modifiers::NONE, Key::ArrowRight);
+    pub const PREVIOUS_STEP_ARROW: KeyboardShortcut =
+        KeyboardShortcut::new(Modifiers::NONE, Key::ArrowLeft);
+    pub const PLAY: KeyboardShortcut = KeyboardShortcut::new(Modifiers::NONE, Key::P);
 }

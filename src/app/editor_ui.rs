@@ -13,41 +13,10 @@ use super::editor::{
 };
 use super::matrix_text::to_matlab;
 
-/// What each symbol means, for tooltips.
+/// What each symbol means, for tooltips (the glossary's line).
 pub fn symbol_help(key: &str) -> &'static str {
-    match key {
-        "plant.A" => "A_p (n_p × n_p): plant dynamics, x_p' = A_p x_p + B_p u + E_p w",
-        "plant.B" => "B_p (n_p × m): input matrix",
-        "plant.E" => "E_p (n_p × q): how the exosystem (disturbance) enters the plant",
-        "plant.C" => "C_p (p × n_p): measured output y_p = C_p x_p, sampled at Poisson instants",
-        "plant.F" => "F_p (p × q): reference y_w = F_p w; the regulated error is e_p = y_p − y_w",
-        "exosystem.S" => {
-            "S (q × q): exosystem w' = S w generating references and disturbances (neutrally stable)"
-        }
-        "internal_model.G1" => {
-            "G1: internal model z' = G1 z + G2 ê_p (a copy of the exosystem per channel)"
-        }
-        "internal_model.G2" => "G2: input matrix of the internal model; (G1, G2) controllable",
-        "internal_model.K" => "K: internal-model output u_G = K z fed to the stabilizer",
-        "stabilizer.A" => "A_ζ: stabilizer ζ' = A_ζ ζ + B_ζ u_G",
-        "stabilizer.B" => "B_ζ: stabilizer input matrix",
-        "stabilizer.C" => "C_ζ: u = C_ζ ζ + D_ζ u_G",
-        "stabilizer.D" => "D_ζ: stabilizer feedthrough",
-        "observer.Q" => {
-            "Q (n × p): hybrid-observer gain, χ₁' = 𝔄_c χ₁ + Q χ₂ (rows in the order x_p, ζ, z)"
-        }
-        "observer.W" => "W (p × p): hybrid-observer innovation dynamics, χ₂' = W χ₂",
-        "simulation.initial.x_p" => "x_p(0): initial plant state",
-        "simulation.initial.w" => {
-            "w(0): initial exosystem state (sets the reference's amplitude and phase)"
-        }
-        _ => "",
-    }
+    super::glossary::help(key)
 }
-
-const LAMBDA_HELP: &str = "λ: mean sampling rate of the Poisson process [1/s]; intervals between samples are exponential with mean 1/λ";
-const GAMMA_HELP: &str =
-    "γ: mean-square decay rate asked of the estimation error χ̃: E‖χ̃(t)‖² ≤ c e^{−γt}";
 
 /// Width of the symbol column left of each matrix field.
 const SYMBOL_WIDTH: f32 = 34.0;
@@ -299,7 +268,7 @@ pub fn editor_ui(ui: &mut egui::Ui, editor: &mut Editor, now: f64) -> bool {
 
     ui.heading("Sampling and decay");
     let mut lambda = editor.scenario.sampling.rate;
-    if rate_ui(ui, "λ", LAMBDA_HELP, &mut lambda, LAMBDA_SLIDER) {
+    if rate_ui(ui, "λ", symbol_help("lambda"), &mut lambda, LAMBDA_SLIDER) {
         editor.modify("lambda", now, |s| s.sampling.rate = lambda);
         rates_changed = true;
     }
@@ -308,7 +277,7 @@ pub fn editor_ui(ui: &mut egui::Ui, editor: &mut Editor, now: f64) -> bool {
         margin: 1e-3,
     });
     let mut gamma = syn.decay_rate.unwrap_or(0.1);
-    if rate_ui(ui, "γ", GAMMA_HELP, &mut gamma, GAMMA_SLIDER) {
+    if rate_ui(ui, "γ", symbol_help("gamma"), &mut gamma, GAMMA_SLIDER) {
         editor.modify("gamma", now, |s| {
             s.synthesis = Some(SynthesisSpec {
                 decay_rate: Some(gamma),
@@ -317,9 +286,44 @@ pub fn editor_ui(ui: &mut egui::Ui, editor: &mut Editor, now: f64) -> bool {
         });
         rates_changed = true;
     }
+    let mut margin = syn.margin;
+    let changed = ui
+        .push_id("margin", |ui| {
+            ui.horizontal(|ui| {
+                let name = ui
+                    .add_sized(
+                        [SYMBOL_WIDTH, ui.spacing().interact_size.y],
+                        egui::Label::new("ε"),
+                    )
+                    .on_hover_text(symbol_help("epsilon"));
+                ui.add(
+                    egui::DragValue::new(&mut margin)
+                        .speed(1e-4)
+                        .range(0.0..=1.0)
+                        .max_decimals(6)
+                        .update_while_editing(false),
+                )
+                .on_hover_text(symbol_help("epsilon"))
+                .labelled_by(name.id)
+                .changed()
+            })
+            .inner
+        })
+        .inner;
+    if changed {
+        editor.modify("margin", now, |s| {
+            let decay_rate = s
+                .synthesis
+                .as_ref()
+                .and_then(|x| x.decay_rate)
+                .or(Some(gamma));
+            s.synthesis = Some(SynthesisSpec { decay_rate, margin });
+        });
+    }
     if let Some(e) = editor
         .error_for("sampling.rate")
         .or_else(|| editor.error_for("synthesis.decay_rate"))
+        .or_else(|| editor.error_for("synthesis.margin"))
     {
         ui.add(egui::Label::new(RichText::new(e).color(ERROR)).wrap());
     }

@@ -184,6 +184,9 @@ pub struct FragmentRequest {
     pub paths: Option<usize>,
     /// `horizon=T`: its horizon in seconds.
     pub horizon: Option<f64>,
+    /// `lesson=tour` (the built-in tour) or `lesson=<base64url JSON>`: the lesson's text, or
+    /// `Err` when it does not decode.
+    pub lesson: Option<Result<String, String>>,
 }
 
 pub fn parse_fragment(fragment: &str) -> FragmentRequest {
@@ -201,6 +204,16 @@ pub fn parse_fragment(fragment: &str) -> FragmentRequest {
             "preset" => r.preset = Some(v.to_string()),
             "run" => r.run_all = v == "all",
             "paths" => r.paths = v.parse().ok(),
+            "lesson" if v == "tour" => r.lesson = Some(Ok(super::lesson::TOUR.to_string())),
+            "lesson" => {
+                r.lesson = Some(
+                    base64::engine::general_purpose::URL_SAFE_NO_PAD
+                        .decode(v.trim_end_matches('='))
+                        .ok()
+                        .and_then(|b| String::from_utf8(b).ok())
+                        .ok_or_else(|| "the lesson in the link is not valid base64url JSON".into()),
+                )
+            }
             "horizon" => r.horizon = v.parse().ok(),
             _ => {}
         }

@@ -136,6 +136,13 @@ fn view_menu(ui: &mut egui::Ui, view: &MenuView, commands: &mut Vec<Command>) {
 }
 
 fn help_menu(ui: &mut egui::Ui, commands: &mut Vec<Command>) {
+    if entry(ui, "Take the tour", None, true) {
+        commands.push(Command::StartTour);
+    }
+    if entry(ui, "The mathematics (docs/math.md)…", None, true) {
+        commands.push(Command::ShowMath(true));
+    }
+    ui.separator();
     if entry(ui, "Welcome…", None, true) {
         commands.push(Command::ShowWelcome(true));
     }

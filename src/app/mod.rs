@@ -14,12 +14,17 @@
 
 pub mod actions_ui;
 pub mod commands;
+pub mod diagram_ui;
 pub mod editor;
 pub mod editor_ui;
 pub mod format;
+pub mod glossary;
 pub mod io;
 pub mod jobs;
 pub mod layout;
+pub mod lesson;
+pub mod lesson_ui;
+pub mod math_ui;
 pub mod matrix_text;
 pub mod menu_ui;
 pub mod pipeline;
@@ -29,6 +34,7 @@ pub mod results;
 pub mod results_ui;
 pub mod settings;
 pub mod status_ui;
+pub mod timeline;
 pub mod welcome_ui;
 
 use sporadic_core::SimulationOverrides;
@@ -37,12 +43,16 @@ use sporadic_core::scenario::Scenario;
 
 use crate::runner::{Request, Runner};
 pub use commands::{Action, Command};
+use diagram_ui::Block;
 use editor::Editor;
 use jobs::{Jobs, Started, Ticket};
 use layout::{LayoutProbe, LayoutReport, Mode};
-use pipeline::Pipeline;
+use lesson::{Lesson, RunStep};
+use lesson_ui::LessonState;
+use pipeline::{Pipeline, Stage};
 use results::Results;
 pub use settings::{Persisted, Settings, Stored, Tab, Theme};
+use timeline::Timeline;
 
 /// Requests that complete on a later frame.
 struct Capture {
@@ -98,7 +108,16 @@ struct Session {
     first_frame_reported: bool,
     /// Put the keyboard in this matrix field on the next frame.
     focus_field: Option<&'static str>,
+    timeline: Timeline,
+    selected_block: Option<Block>,
+    math: Option<math_ui::MathWindow>,
+    /// The lesson card's text, cached by what it depends on.
+    lesson_text: Option<(LessonTextKey, (String, bool))>,
+    reported_lesson: Option<String>,
 }
+
+/// (step, step's start generation, results generation, editor revision).
+type LessonTextKey = (usize, u64, u64, u64);
 
 /// How the app starts: what storage held and what the URL (or command line) asks for.
 pub struct Startup {
@@ -112,6 +131,8 @@ pub struct SporadicApp {
     jobs: Jobs,
     results: Results,
     pipeline: Option<Pipeline>,
+    /// The lesson being followed, if any.
+    lesson: Option<LessonState>,
     capture: Capture,
     session: Session,
 }
@@ -150,6 +171,7 @@ impl SporadicApp {
             jobs: Jobs::new(runner),
             results: Results::default(),
             pipeline: None,
+            lesson: None,
             capture: Capture::default(),
             session: Session {
                 welcome_open: !settings.welcome_seen,
@@ -183,7 +205,8 @@ impl SporadicApp {
 
     /// Loads what a fragment names and applies its Monte-Carlo settings to the editor (so
     /// the run is what the editor shows). Returns whether to run, and whether to report the
-    /// outcome to the page (`run=all`); None when a `run=all` link was broken (reported).
+    /// outcome to the page (`run=all`); None when nothing more is to run: a `run=all` link
+    /// was broken (reported), or a lesson started (its steps run what they need).
     fn apply_fragment(&mut self, fragment: &str) -> Option<bool> {
         let request = io::parse_fragment(fragment);
         let mut problem = None;
@@ -214,6 +237,19 @@ impl SporadicApp {
             });
             if let Some(e) = self.editor.validation.as_ref() {
                 problem = Some(format!("share link: {e}"));
+            }
+        }
+        if let Some(lesson) = request.lesson {
+            match lesson.and_then(|text| Lesson::parse(&text)) {
+                Ok(l) => {
+                    // The lesson's first step runs what it needs: nothing more to run here.
+                    self.start_lesson(l);
+                    if let Some(p) = problem {
+                        self.session.status.error = Some(p);
+                    }
+                    return None;
+                }
+                Err(e) => problem = Some(format!("share link: {e}")),
             }
         }
         match problem {
@@ -354,13 +390,52 @@ impl SporadicApp {
             }
             Command::ShowTab(tab) => self.settings.tab = tab,
             Command::DismissError => self.session.status.error = None,
+            Command::StartTour => match Lesson::parse(lesson::TOUR) {
+                Ok(l) => self.start_lesson(l),
+                Err(e) => self.session.status.error = Some(e),
+            },
+            Command::LessonGo(i) => self.enter_step(i),
+            Command::LessonEnd => {
+                self.lesson = None;
+                self.session.status.message = Some("lesson ended".into());
+            }
+            Command::Play(on) => {
+                let horizon = self
+                    .results
+                    .simulation
+                    .as_ref()
+                    .map_or(0.0, |s| s.report.horizon);
+                self.session.timeline.play(on, horizon);
+                ctx.request_repaint();
+            }
+            Command::Scrub(t) => {
+                let horizon = self
+                    .results
+                    .simulation
+                    .as_ref()
+                    .map_or(0.0, |s| s.report.horizon);
+                self.session.timeline.scrub(t, horizon);
+            }
+            Command::SelectBlock(block) => {
+                self.session.selected_block = Some(block);
+                let field = block.field();
+                if self.editor.text(field).is_some() {
+                    self.session.focus_field = Some(field);
+                    if layout::mode(ctx) == Mode::Narrow {
+                        self.settings.tab = Tab::Scenario;
+                    }
+                }
+            }
+            Command::ShowMath(open) => {
+                self.session.math = open.then(math_ui::MathWindow::default);
+            }
         }
     }
 
     /// Replaces the scenario (preset, file, link): results of the old one are cleared.
     fn load(&mut self, scenario: Scenario, preset: Option<&'static str>) {
         self.editor.load(scenario);
-        self.results = Results::default();
+        self.results.clear();
         self.pipeline = None;
         self.session.preset = preset;
     }
@@ -376,11 +451,143 @@ impl SporadicApp {
 
     /// Starts Run all on the last valid scenario.
     fn run_all(&mut self, report: bool) {
-        let mut p = Pipeline::new(self.editor.last_valid.observer.is_some());
+        let mut p = Pipeline::run_all(self.editor.last_valid.observer.is_some());
         p.report = report;
-        let first = p.action();
+        self.start_pipeline(p);
+    }
+
+    fn start_pipeline(&mut self, mut p: Pipeline) {
+        let first = p.next_action();
         self.pipeline = Some(p);
-        self.run(first, true);
+        match first {
+            Some(action) => self.run(action, true),
+            None => self.pipeline = None,
+        }
+    }
+
+    /// Follows a lesson from its first step.
+    pub fn start_lesson(&mut self, lesson: Lesson) {
+        self.lesson = Some(LessonState {
+            lesson,
+            step: 0,
+            since: self.results.generation,
+            scroll_pending: true,
+        });
+        self.session.welcome_open = false;
+        self.settings.welcome_seen = true;
+        self.enter_step(0);
+    }
+
+    /// The lesson being followed (tests).
+    pub fn lesson_state(&self) -> Option<&LessonState> {
+        self.lesson.as_ref()
+    }
+
+    /// The current step's text as the card shows it, and whether all its numbers are in.
+    pub fn lesson_text(&mut self) -> Option<(String, bool)> {
+        let state = self.lesson.as_ref()?;
+        let key = (
+            state.step,
+            state.since,
+            self.results.generation,
+            self.editor.revision(),
+        );
+        if self.session.lesson_text.as_ref().map(|(k, _)| *k) != Some(key) {
+            let text = lesson_ui::step_text(state, &self.results, &self.editor);
+            self.session.lesson_text = Some((key, text));
+        }
+        self.session.lesson_text.as_ref().map(|(_, t)| t.clone())
+    }
+
+    /// Sets the app's state as step `i` says, and runs what it needs.
+    fn enter_step(&mut self, i: usize) {
+        let Some(step) = self
+            .lesson
+            .as_ref()
+            .and_then(|l| l.lesson.steps.get(i))
+            .cloned()
+        else {
+            return;
+        };
+        // The previous step's work is moot.
+        self.pipeline = None;
+        self.jobs.cancel();
+        if let Some(p) = &step.preset {
+            self.load_preset(p);
+        } else if let Some(v) = &step.scenario {
+            match Scenario::from_json(&serde_json::to_string(v).unwrap_or_default()) {
+                Ok((s, _)) => self.load(s, None),
+                Err(e) => self.session.status.error = Some(format!("lesson step {}: {e}", i + 1)),
+            }
+        }
+        let set = step.set.clone();
+        self.editor.modify("lesson", f64::NEG_INFINITY, |s| {
+            if let Some(l) = set.sampling_rate {
+                s.sampling.rate = l;
+            }
+            if let Some(g) = set.decay_rate {
+                let margin = s.synthesis.as_ref().map_or(1e-3, |x| x.margin);
+                s.synthesis = Some(sporadic_core::scenario::SynthesisSpec {
+                    decay_rate: Some(g),
+                    margin,
+                });
+            }
+            let sim = s.simulation.get_or_insert_with(Default::default);
+            if let Some(p) = set.paths {
+                sim.paths = p;
+            }
+            if let Some(h) = set.horizon {
+                sim.horizon = h;
+            }
+            if let Some(kind) = set.process {
+                sim.process = sporadic_core::scenario::ProcessSpec {
+                    kind,
+                    shape: set.shape.or(sim.process.shape),
+                };
+            } else if let Some(shape) = set.shape {
+                sim.process.shape = Some(shape);
+            }
+            if let Some(b) = set.baseline {
+                sim.baseline = b;
+            }
+            if let Some(n) = set.measurement_noise {
+                sim.measurement_noise = (n > 0.0).then_some(n);
+            }
+        });
+        if let Some(x) = set.curve_from {
+            self.settings.curve_from = x;
+        }
+        if let Some(x) = set.curve_to {
+            self.settings.curve_to = x;
+        }
+        if let Some(x) = set.curve_points {
+            self.settings.curve_points = x;
+        }
+        if let Some(tab) = lesson::tab_of(step.show.as_deref()) {
+            self.settings.tab = tab;
+        }
+        if let Some(state) = self.lesson.as_mut() {
+            state.step = i;
+            state.since = self.results.generation;
+            state.scroll_pending = true;
+        }
+        self.session.timeline = Timeline::default();
+        let stages: Vec<Stage> = step
+            .run
+            .iter()
+            .filter_map(|r| lesson::run_step(r))
+            .flat_map(|r| match r {
+                RunStep::All => vec![
+                    Stage::Run(Action::Check),
+                    Stage::Design,
+                    Stage::Run(Action::Simulate),
+                ],
+                RunStep::Design => vec![Stage::Design],
+                RunStep::Action(a) => vec![Stage::Run(a)],
+            })
+            .collect();
+        let given = self.editor.last_valid.observer.is_some();
+        self.start_pipeline(Pipeline::of(stages, given));
     }
 
     /// The job an action stands for, on the last valid scenario.
@@ -554,6 +761,28 @@ impl SporadicApp {
         }
     }
 
+    /// Tells the page where the lesson is: `3/8 complete: title` or `3/8 running: title`.
+    fn report_lesson(&mut self) {
+        let Some((_, complete)) = self.lesson_text() else {
+            return;
+        };
+        let Some(state) = &self.lesson else {
+            return;
+        };
+        let done = complete && self.pipeline.is_none() && !self.jobs.is_busy();
+        let line = format!(
+            "{}/{} {}: {}",
+            state.step + 1,
+            state.lesson.steps.len(),
+            if done { "complete" } else { "running" },
+            state.current().title
+        );
+        if self.session.reported_lesson.as_ref() != Some(&line) {
+            io::report_to_page("lesson", &line);
+            self.session.reported_lesson = Some(line);
+        }
+    }
+
     /// What Run all produced, for the browser test.
     fn summary(&self, blocked: bool) -> String {
         let syn = self.results.synthesis.as_ref().map(|s| &s.report);
@@ -588,6 +817,16 @@ impl SporadicApp {
             // The readers mark a failure with a leading NUL (no scenario starts with one).
             if let Some(problem) = text.strip_prefix('\u{0}') {
                 self.session.status.error = Some(format!("{name}: {problem}"));
+                continue;
+            }
+            if text.contains(lesson::FORMAT) {
+                match Lesson::parse(&text) {
+                    Ok(l) => {
+                        self.start_lesson(l);
+                        self.session.status.message = Some(format!("lesson {name}"));
+                    }
+                    Err(e) => self.session.status.error = Some(format!("{name}: {e}")),
+                }
                 continue;
             }
             match Scenario::from_json(&text) {
@@ -631,6 +870,24 @@ impl SporadicApp {
             if i.consume_shortcut(&shortcuts::RUN_ALL) {
                 commands.push(Command::RunAll);
             }
+            if i.consume_shortcut(&shortcuts::PLAY) {
+                commands.push(Command::Play(!self.session.timeline.playing));
+            }
+            if let Some(l) = &self.lesson {
+                let n = l.lesson.steps.len();
+                if (i.consume_shortcut(&shortcuts::NEXT_STEP)
+                    || i.consume_shortcut(&shortcuts::NEXT_STEP_ARROW))
+                    && l.step + 1 < n
+                {
+                    commands.push(Command::LessonGo(l.step + 1));
+                }
+                if (i.consume_shortcut(&shortcuts::PREVIOUS_STEP)
+                    || i.consume_shortcut(&shortcuts::PREVIOUS_STEP_ARROW))
+                    && l.step > 0
+                {
+                    commands.push(Command::LessonGo(l.step - 1));
+                }
+            }
             for action in Action::BUTTONS {
                 if let Some(key) = action.key()
                     && i.consume_key(egui::Modifiers::NONE, key)
@@ -661,6 +918,15 @@ impl SporadicApp {
         if mode == Mode::Wide && self.settings.tab == Tab::Scenario {
             self.settings.tab = Tab::Plots;
         }
+        if let Some(text) = self.lesson_text()
+            && let Some(state) = &self.lesson
+        {
+            let max =
+                ui.ctx().content_rect().height() * if mode == Mode::Narrow { 0.22 } else { 0.18 };
+            let busy = self.jobs.is_busy() || self.pipeline.is_some();
+            let card = ui.scope(|ui| lesson_ui::lesson_ui(ui, state, &text, busy, max, commands));
+            probe.record(ui, "lesson", card.response.rect);
+        }
         ui.horizontal_wrapped(|ui| {
             for (tab, label) in tabs {
                 if ui
@@ -689,19 +955,50 @@ impl SporadicApp {
                     results_ui::results_ui(ui, &self.results, self.editor.revision(), probe)
                 }
                 Tab::Plots => {
+                    let look_at = self
+                        .lesson
+                        .as_ref()
+                        .and_then(|l| l.current().look_at.clone());
+                    let scroll = self.lesson.as_ref().is_some_and(|l| l.scroll_pending);
                     let mut pc = plots::PlotCtx {
                         height: plot_height(ui, mode),
                         drag: mode == Mode::Wide,
                         sink,
                         probe,
+                        cursor: self.session.timeline.cursor,
+                        hover_time: None,
+                        look_at: look_at.as_deref(),
+                        scroll_to_look_at: scroll,
                     };
-                    results_ui::plots_page_ui(
-                        ui,
-                        &self.results,
-                        &self.editor,
-                        self.session.preset,
-                        &mut pc,
-                    );
+                    let signals = self
+                        .results
+                        .simulation
+                        .as_ref()
+                        .map(|s| {
+                            let t = self.session.timeline.cursor.or(Some(0.0));
+                            timeline::signals_at(&s.report, t)
+                        })
+                        .unwrap_or_default();
+                    let view = results_ui::PlotsView {
+                        results: &self.results,
+                        editor: &self.editor,
+                        preset: self.session.preset,
+                        signals: &signals,
+                        cursor: self.session.timeline.cursor,
+                        playing: self.session.timeline.playing,
+                        selected: self.session.selected_block,
+                    };
+                    results_ui::plots_page_ui(ui, &view, &mut pc, commands);
+                    // Scrolled to what the step points at (once it was drawn).
+                    if let Some(l) = self.lesson.as_mut() {
+                        l.scroll_pending &= pc.scroll_to_look_at;
+                    }
+                    // Hovering a time plot scrubs the cursor (unless a path is playing).
+                    if let Some(t) = pc.hover_time
+                        && !self.session.timeline.playing
+                    {
+                        self.session.timeline.cursor = Some(t.max(0.0));
+                    }
                 }
             });
         probe.record(ui, "central-scroll", scroll.inner_rect);
@@ -785,6 +1082,14 @@ impl eframe::App for SporadicApp {
         self.take_files(&ctx);
         self.take_screenshots();
         self.settings.zoom = ctx.zoom_factor();
+        let horizon = self
+            .results
+            .simulation
+            .as_ref()
+            .map_or(0.0, |s| s.report.horizon);
+        if self.session.timeline.tick(ctx.input(|i| i.time), horizon) {
+            ctx.request_repaint();
+        }
         self.session.display_points =
             (ctx.content_rect().width() * ctx.pixels_per_point()).clamp(400.0, 2400.0) as usize;
 
@@ -846,6 +1151,11 @@ impl eframe::App for SporadicApp {
         if self.session.welcome_open {
             welcome_ui::welcome_ui(&ctx, &mut commands);
         }
+        if let Some(math) = self.session.math.as_mut()
+            && !math.show(&ctx)
+        {
+            self.session.math = None;
+        }
         if self.session.shortcuts_open {
             let mut open = true;
             egui::Window::new("Keyboard shortcuts")
@@ -881,6 +1191,7 @@ impl eframe::App for SporadicApp {
                 waker.request_repaint();
             });
         }
+        self.report_lesson();
         let report = probe.finish();
         if self.session.reported_layout.as_ref() != Some(&report) {
             io::set_page_attribute(

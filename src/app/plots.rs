@@ -11,7 +11,7 @@
 use egui::{Color32, Id, Vec2b};
 use egui_plot::{
     Bar, BarChart, FilledArea, GridInput, GridMark, HoverPosition, Legend, Line, LineStyle,
-    MarkerShape, Plot, PlotPoints, Points,
+    MarkerShape, Plot, PlotPoints, Points, VLine,
 };
 use sporadic_core::SimulationReport;
 use sporadic_core::synthesis::CurveReport;
@@ -123,10 +123,57 @@ fn budget(ui: &egui::Ui) -> usize {
 pub struct PlotCtx<'a> {
     /// Height of a full-width plot, in points.
     pub height: f32,
-    /// Drag to pan (off on a phone, where a drag must scroll the page).
+    /// Drag to pan (off on a phone, where a drag must scroll the page); on a phone the time
+    /// axis also goes without its label (the titles say seconds), which small plots drew
+    /// over the tick labels.
     pub drag: bool,
     pub sink: &'a mut SeriesSink,
     pub probe: &'a mut crate::app::layout::LayoutProbe,
+    /// The shared time cursor: every time plot draws it.
+    pub cursor: Option<f64>,
+    /// The time under the mouse in any time plot this frame (scrubbing moves the cursor).
+    pub hover_time: Option<f64>,
+    /// The item a lesson points at: it gets a frame (and the page scrolls to it once).
+    pub look_at: Option<&'a str>,
+    pub scroll_to_look_at: bool,
+}
+
+const CURSOR: Color32 = Color32::from_rgb(120, 120, 120);
+const HIGHLIGHT: Color32 = Color32::from_rgb(255, 170, 0);
+
+impl PlotCtx<'_> {
+    /// Records a laid-out item, frames it when a lesson points at it, reads the hover time.
+    fn done<R>(&mut self, ui: &egui::Ui, name: &str, r: &egui_plot::PlotResponse<R>, time: bool) {
+        self.probe.record_scrolled(ui, name, r.response.rect);
+        self.highlight(ui, name, r.response.rect);
+        if time
+            && r.response.hovered()
+            && let Some(pos) = r.response.hover_pos()
+        {
+            self.hover_time = Some(r.transform.value_from_position(pos).x);
+        }
+    }
+
+    /// Frames `rect` when `name` is what the lesson points at.
+    pub fn highlight(&mut self, ui: &egui::Ui, name: &str, rect: egui::Rect) {
+        if self.look_at == Some(name) {
+            ui.painter().rect_stroke(
+                rect.expand(3.0),
+                4.0,
+                egui::Stroke::new(3.0, HIGHLIGHT),
+                egui::StrokeKind::Outside,
+            );
+            if std::mem::take(&mut self.scroll_to_look_at) {
+                ui.scroll_to_rect(rect, Some(egui::Align::TOP));
+            }
+        }
+    }
+}
+
+fn cursor_line(pu: &mut egui_plot::PlotUi<'_>, cursor: Option<f64>) {
+    if let Some(t) = cursor {
+        pu.vline(VLine::new("", t).color(CURSOR).width(1.5));
+    }
 }
 
 /// The colours of output component `i`: its Monte-Carlo hue and its exact / reference hue.
@@ -180,10 +227,14 @@ fn plot_base<'a>(id: &'static str, height: f32, drag: bool) -> Plot<'a> {
 
 /// A plot over time, its axis and cursor linked with the other time plots.
 fn time_plot<'a>(id: &'static str, height: f32, drag: bool) -> Plot<'a> {
-    plot_base(id, height, drag)
+    let plot = plot_base(id, height, drag)
         .link_axis(time_axis_group(), Vec2b::new(true, false))
-        .link_cursor(time_axis_group(), Vec2b::new(true, false))
-        .x_axis_label("t [s]")
+        .link_cursor(time_axis_group(), Vec2b::new(true, false));
+    if drag {
+        plot.x_axis_label("t [s]")
+    } else {
+        plot
+    }
 }
 
 const SAMPLE: Color32 = Color32::from_rgb(40, 170, 60);
@@ -225,9 +276,11 @@ pub fn e_p_plot_ui(ui: &mut egui::Ui, sim: &SimulationReport, pc: &mut PlotCtx<'
     let stats = &sim.observer.statistics;
     let p = stats.mean_e_p.first().map_or(0, Vec::len);
     let out = &mut *pc.sink;
+    let cursor = pc.cursor;
     let r = time_plot("e_p_plot", pc.height, pc.drag)
         .y_axis_label("e_p")
         .show(ui, |pu| {
+            cursor_line(pu, cursor);
             for i in 0..p {
                 let sfx = suffix(i, p);
                 let style = component_style(i);
@@ -293,7 +346,7 @@ pub fn e_p_plot_ui(ui: &mut egui::Ui, sim: &SimulationReport, pc: &mut PlotCtx<'
                 }
             }
         });
-    pc.probe.record_scrolled(ui, "plot:e_p", r.response.rect);
+    pc.done(ui, "plot:e_p", &r, true);
 }
 
 /// y_p against y_w for one path: samples marked, the unmeasured part dashed (the paper's
@@ -305,9 +358,11 @@ pub fn tracking_plot_ui(ui: &mut egui::Ui, sim: &SimulationReport, pc: &mut Plot
         return;
     };
     let out = &mut *pc.sink;
+    let cursor = pc.cursor;
     let r = time_plot("tracking_plot", pc.height, pc.drag)
         .y_axis_label("y")
         .show(ui, |pu| {
+            cursor_line(pu, cursor);
             let p = path.y_p.first().map_or(0, Vec::len);
             for i in 0..p {
                 let sfx = suffix(i, p);
@@ -356,8 +411,169 @@ pub fn tracking_plot_ui(ui: &mut egui::Ui, sim: &SimulationReport, pc: &mut Plot
                 );
             }
         });
-    pc.probe
-        .record_scrolled(ui, "plot:tracking", r.response.rect);
+    pc.done(ui, "plot:tracking", &r, true);
+}
+
+/// e_p against the front end's estimate ê_p for one path: the observer's prediction between
+/// samples, the samples, and the innovation each sample resets (a vertical segment from
+/// ê_p(t_k) to e_p(t_k)); with the zero-order-hold baseline, its held value as a staircase.
+pub fn observer_plot_ui(ui: &mut egui::Ui, sim: &SimulationReport, pc: &mut PlotCtx<'_>) {
+    let max = budget(ui);
+    let Some(path) = sim.observer.displayed.first() else {
+        ui.label("no displayed path");
+        return;
+    };
+    let hold = sim.baseline.as_ref().and_then(|b| b.displayed.first());
+    let out = &mut *pc.sink;
+    let cursor = pc.cursor;
+    let p = path.e_p.first().map_or(0, Vec::len);
+    // A hold whose loop diverges would flatten the observer's curves: keep the observer's
+    // range on screen (drag or double-click shows everything) and say so.
+    let range = |rows: &[Vec<f64>]| {
+        rows.iter()
+            .flatten()
+            .filter(|v| v.is_finite())
+            .fold((f64::INFINITY, f64::NEG_INFINITY), |(lo, hi), v| {
+                (lo.min(*v), hi.max(*v))
+            })
+    };
+    let (lo_a, hi_a) = range(&path.e_p);
+    let (lo_b, hi_b) = range(&path.e_p_hat);
+    let (lo, hi) = (lo_a.min(lo_b), hi_a.max(hi_b));
+    let focus = hold.and_then(|h| {
+        let (hl, hh) = range(&h.e_p_hat);
+        let span = (hi - lo).max(1e-9);
+        (hh - hl > 5.0 * span).then_some((
+            hl.abs().max(hh.abs()),
+            lo - 0.15 * span,
+            hi + 0.15 * span,
+        ))
+    });
+    let mut plot = time_plot(
+        if focus.is_some() {
+            "observer_plot_focused"
+        } else {
+            "observer_plot"
+        },
+        pc.height,
+        pc.drag,
+    )
+    .y_axis_label("e_p, ê_p");
+    if let Some((largest, lo, hi)) = focus {
+        ui.label(
+            egui::RichText::new(format!(
+                "The zero-order hold's loop leaves the scale (its held sample reaches {}): the plot \
+                 keeps the observer's range; drag it, or double-click to see everything.",
+                crate::app::format::short(largest)
+            ))
+            .small()
+            .color(ZOH),
+        );
+        plot = plot.default_y_bounds(lo, hi);
+    }
+    let r = plot.show(ui, |pu| {
+        cursor_line(pu, cursor);
+        for i in 0..p {
+            let sfx = suffix(i, p);
+            let style = component_style(i);
+            let truth = component_series(&sim.time, &path.e_p, i);
+            pu.line(
+                line(
+                    "observer",
+                    format!("e_p (not measured){sfx}"),
+                    style.measured,
+                    truth,
+                    max,
+                    out,
+                )
+                .style(LineStyle::Dashed { length: 6.0 })
+                .width(1.5),
+            );
+            let estimate = component_series(&sim.time, &path.e_p_hat, i);
+            pu.line(
+                line(
+                    "observer",
+                    format!("ê_p, the observer's estimate{sfx}"),
+                    style.exact,
+                    estimate,
+                    max,
+                    out,
+                )
+                .width(2.0),
+            );
+            let samples: Vec<[f64; 2]> = path
+                .jumps
+                .iter()
+                .filter_map(|j| Some([j.time, *j.sampled_e_p.get(i)?]))
+                .collect();
+            out.add_colored(
+                "observer",
+                format!("e_p(t_k) sampled{sfx}"),
+                Some(SAMPLE),
+                || samples.clone(),
+            );
+            let innovation = format!("innovation e_p(t_k) − ê_p(t_k){sfx}");
+            for j in &path.jumps {
+                if let (Some(a), Some(b)) = (j.e_p_hat.get(i), j.sampled_e_p.get(i)) {
+                    pu.line(
+                        Line::new(
+                            innovation.clone(),
+                            PlotPoints::from(vec![[j.time, *a], [j.time, *b]]),
+                        )
+                        .color(SAMPLE)
+                        .width(2.0),
+                    );
+                }
+            }
+            pu.points(
+                Points::new(format!("e_p(t_k) sampled{sfx}"), PlotPoints::from(samples))
+                    .color(SAMPLE)
+                    .radius(3.5)
+                    .filled(true),
+            );
+            if let Some(h) = hold {
+                // The held value, exactly: flat between samples, a jump at each.
+                let mut stairs = Vec::with_capacity(2 * h.jumps.len() + 2);
+                if let Some(first) = h.e_p_hat.first().and_then(|v| v.get(i)) {
+                    stairs.push([0.0, *first]);
+                }
+                for j in &h.jumps {
+                    if let (Some(a), Some(b)) = (j.e_p_hat.get(i), j.reset.get(i)) {
+                        stairs.push([j.time, *a]);
+                        stairs.push([j.time, *b]);
+                    }
+                }
+                if let (Some(last), Some(t)) = (stairs.last().copied(), sim.time.last()) {
+                    stairs.push([*t, last[1]]);
+                }
+                pu.line(
+                    line(
+                        "observer",
+                        format!("zero-order hold: the held sample{sfx}"),
+                        ZOH,
+                        stairs,
+                        usize::MAX,
+                        out,
+                    )
+                    .width(2.0),
+                );
+                let zoh_truth = component_series(&sim.time, &h.e_p, i);
+                pu.line(
+                    line(
+                        "observer",
+                        format!("e_p with the hold{sfx}"),
+                        ZOH,
+                        zoh_truth,
+                        max,
+                        out,
+                    )
+                    .style(LineStyle::Dotted { spacing: 5.0 })
+                    .width(1.0),
+                );
+            }
+        }
+    });
+    pc.done(ui, "plot:observer", &r, true);
 }
 
 /// u and the plant states of one path.
@@ -367,7 +583,9 @@ pub fn input_states_plot_ui(ui: &mut egui::Ui, sim: &SimulationReport, pc: &mut 
         return;
     };
     let out = &mut *pc.sink;
+    let cursor = pc.cursor;
     let r = time_plot("input_plot", pc.height, pc.drag).show(ui, |pu| {
+        cursor_line(pu, cursor);
         let m = path.u.first().map_or(0, Vec::len);
         for i in 0..m {
             let pts = component_series(&sim.time, &path.u, i);
@@ -384,8 +602,7 @@ pub fn input_states_plot_ui(ui: &mut egui::Ui, sim: &SimulationReport, pc: &mut 
             );
         }
     });
-    pc.probe
-        .record_scrolled(ui, "plot:input_states", r.response.rect);
+    pc.done(ui, "plot:input_states", &r, true);
 }
 
 /// Grid marks for a log10 axis: decades inside the visible range only (a mark outside it
@@ -471,6 +688,7 @@ pub fn second_moment_plot_ui(ui: &mut egui::Ui, sim: &SimulationReport, pc: &mut
         .certificate_bound
         .as_ref()
         .map(|v| record("certificate cond(P)e^{−γt}‖χ̃(0)‖²", v, BOUND));
+    let cursor = pc.cursor;
     let r = time_plot("second_moment_plot", pc.height, pc.drag)
         .y_axis_label("E‖χ̃‖² (log)")
         .y_grid_spacer(decades)
@@ -487,6 +705,7 @@ pub fn second_moment_plot_ui(ui: &mut egui::Ui, sim: &SimulationReport, pc: &mut
             Some(format!("{name}\nt = {:.2} s\n{:.3e}", p.x, 10f64.powf(p.y)))
         })
         .show(ui, |pu| {
+            cursor_line(pu, cursor);
             if let Some(pts) = mc {
                 pu.line(
                     Line::new("E‖χ̃‖² Monte-Carlo", PlotPoints::from(pts)).color(style.measured),
@@ -508,8 +727,7 @@ pub fn second_moment_plot_ui(ui: &mut egui::Ui, sim: &SimulationReport, pc: &mut
                 );
             }
         });
-    pc.probe
-        .record_scrolled(ui, "plot:second_moment", r.response.rect);
+    pc.done(ui, "plot:second_moment", &r, true);
 }
 
 /// Inter-sample gaps, with the exponential density λ e^{−λx} the theory assumes.
@@ -553,7 +771,7 @@ pub fn gaps_plot_ui(ui: &mut egui::Ui, sim: &SimulationReport, pc: &mut PlotCtx<
                 .color(style.exact),
             );
         });
-    pc.probe.record_scrolled(ui, "plot:gaps", r.response.rect);
+    pc.done(ui, "plot:gaps", &r, false);
 }
 
 /// The λ(γ) curve: LMI minimum λ, the bound every design obeys, the current (γ, λ), and the
@@ -622,7 +840,7 @@ pub fn curve_plot_ui(
                 .radius(7.0),
             );
         });
-    pc.probe.record_scrolled(ui, "plot:curve", r.response.rect);
+    pc.done(ui, "plot:curve", &r, false);
 }
 
 #[cfg(test)]

@@ -14,6 +14,8 @@ pub struct Stamped<T> {
     pub revision: u64,
     /// What was asked, for people ("λ = 2, γ = 0.1").
     pub label: String,
+    /// When it was stored: [`Results::generation`] counts every answer stored.
+    pub generation: u64,
 }
 
 #[derive(Default)]
@@ -25,27 +27,45 @@ pub struct Results {
     pub curve: Option<Stamped<CurveReport>>,
     pub verify: Option<Stamped<VerifyReport>>,
     pub simulation: Option<Stamped<SimulationReport>>,
+    /// How many answers have been stored (a lesson step reads only answers newer than its
+    /// start).
+    pub generation: u64,
 }
 
 impl Results {
     /// Keeps a job's output under the revision it ran on.
     pub fn store(&mut self, output: JobOutput, revision: u64, label: String) {
-        fn stamp<T>(report: T, revision: u64, label: String) -> Option<Stamped<T>> {
+        self.generation += 1;
+        let generation = self.generation;
+        let stamp = |label: String| (revision, label, generation);
+        fn put<T>(
+            report: T,
+            (revision, label, generation): (u64, String, u64),
+        ) -> Option<Stamped<T>> {
             Some(Stamped {
                 report,
                 revision,
                 label,
+                generation,
             })
         }
         match output {
-            JobOutput::Check(c) => self.check = stamp(*c, revision, label),
-            JobOutput::Synthesis(s) => self.synthesis = stamp(*s, revision, label),
-            JobOutput::MaxDecay(m) => self.max_decay = stamp(*m, revision, label),
-            JobOutput::MinRate(m) => self.min_rate = stamp(*m, revision, label),
-            JobOutput::Curve(c) => self.curve = stamp(*c, revision, label),
-            JobOutput::Verify(v) => self.verify = stamp(*v, revision, label),
-            JobOutput::Simulation(s) => self.simulation = stamp(*s, revision, label),
+            JobOutput::Check(c) => self.check = put(*c, stamp(label)),
+            JobOutput::Synthesis(s) => self.synthesis = put(*s, stamp(label)),
+            JobOutput::MaxDecay(m) => self.max_decay = put(*m, stamp(label)),
+            JobOutput::MinRate(m) => self.min_rate = put(*m, stamp(label)),
+            JobOutput::Curve(c) => self.curve = put(*c, stamp(label)),
+            JobOutput::Verify(v) => self.verify = put(*v, stamp(label)),
+            JobOutput::Simulation(s) => self.simulation = put(*s, stamp(label)),
         }
+    }
+
+    /// Forgets every answer (another scenario), keeping the generation count.
+    pub fn clear(&mut self) {
+        *self = Results {
+            generation: self.generation,
+            ..Default::default()
+        };
     }
 
     pub fn is_empty(&self) -> bool {

@@ -16,8 +16,11 @@ use sporadic_core::job::{CheckReport, VerifyReport};
 use sporadic_core::scenario::Rows;
 use sporadic_core::synthesis::SynthesisReport;
 
+use super::commands::Command;
+use super::diagram_ui::{Block, Signals, diagram_ui};
 use super::editor::Editor;
 use super::format::{number_ui, short, short_opt};
+use super::glossary;
 use super::layout::LayoutProbe;
 use super::matrix_text::{to_matlab, to_numpy};
 use super::plots::{self, PlotCtx};
@@ -152,7 +155,8 @@ pub fn results_ui(ui: &mut egui::Ui, r: &Results, revision: u64, probe: &mut Lay
     if let Some(m) = &r.max_decay {
         section(ui, "Largest γ at λ", m, revision, true, |ui, m| {
             ui.horizontal_wrapped(|ui| {
-                ui.label(format!("γ_max(λ = {}) =", short(m.design.sampling_rate)));
+                ui.label(format!("γ_max(λ = {}) =", short(m.design.sampling_rate)))
+                    .on_hover_text(glossary::help("gamma_max"));
                 match m.decay_rate_max {
                     Some(g) => {
                         number_ui(ui, g);
@@ -184,7 +188,8 @@ pub fn results_ui(ui: &mut egui::Ui, r: &Results, revision: u64, probe: &mut Lay
     if let Some(m) = &r.min_rate {
         section(ui, "Smallest λ for γ", m, revision, true, |ui, m| {
             ui.horizontal_wrapped(|ui| {
-                ui.label(format!("λ_min(γ = {}) =", short(m.design.decay_rate)));
+                ui.label(format!("λ_min(γ = {}) =", short(m.design.decay_rate)))
+                    .on_hover_text(glossary::help("lambda_min"));
                 match m.sampling_rate_min {
                     Some(l) => {
                         number_ui(ui, l);
@@ -193,7 +198,8 @@ pub fn results_ui(ui: &mut egui::Ui, r: &Results, revision: u64, probe: &mut Lay
                         ui.label("none certified");
                     }
                 }
-                ui.label("; every design needs at least");
+                ui.label("; every design needs at least")
+                    .on_hover_text(glossary::help("necessary_rate"));
                 number_ui(ui, m.necessary_sampling_rate);
             });
             if let Some([lo, hi]) = m.sampling_rate_bracket {
@@ -283,6 +289,7 @@ fn verify_ui(ui: &mut egui::Ui, v: &VerifyReport) {
     });
     ui.horizontal_wrapped(|ui| {
         value(ui, "β = decay of 𝔄_c", v.extended_closed_loop_decay);
+        ui.label("(?)").on_hover_text(glossary::help("A_frak_c"));
         value(
             ui,
             &format!(
@@ -348,6 +355,7 @@ fn check_ui(ui: &mut egui::Ui, c: &CheckReport) {
     if let Some(a) = c.extended_abscissa {
         ui.horizontal_wrapped(|ui| {
             value(ui, "max Re eig 𝔄 =", a);
+            ui.label("(?)").on_hover_text(glossary::help("A_frak"));
             ui.label(": every observer needs λ ≥ γ +");
             number_ui(ui, 2.0 * a);
         });
@@ -430,7 +438,8 @@ fn synthesis_ui(ui: &mut egui::Ui, s: &SynthesisReport, what: &str) {
                 .color(GOOD)
                 .strong(),
             );
-            ui.label("→ exact mean-square rate");
+            ui.label("→ exact mean-square rate")
+                .on_hover_text(glossary::help("exact_rate"));
             ui.label(short_opt(s.ms_decay_rate))
                 .on_hover_text(s.ms_decay_rate.map_or("—".into(), super::format::full));
             ui.label(format!(
@@ -462,17 +471,22 @@ fn synthesis_ui(ui: &mut egui::Ui, s: &SynthesisReport, what: &str) {
         matrix_ui(ui, "W", w);
     }
     if let Some(c) = &s.certificate {
-        line(
-            ui,
-            format!(
+        ui.add(
+            egui::Label::new(format!(
                 "certificate: max eig LMI = {} (≤ −ε/2 = {}), eig P ∈ [{}, {}], cond(P) = {}",
                 short(c.lmi_max_eigenvalue),
                 short(-0.5 * s.margin),
                 short(c.p_min_eigenvalue),
                 short(c.p_max_eigenvalue),
                 short_opt(c.condition_number)
-            ),
-        );
+            ))
+            .wrap(),
+        )
+        .on_hover_text(format!(
+            "{}\n{}",
+            glossary::help("certified"),
+            glossary::help("cond_P")
+        ));
     }
     let sv = &s.solver;
     ui.add(
@@ -575,16 +589,85 @@ fn design_strip_ui(
     }
 }
 
+/// What the plots page shows besides the results.
+pub struct PlotsView<'a> {
+    pub results: &'a Results,
+    pub editor: &'a Editor,
+    pub preset: Option<&'static str>,
+    pub signals: &'a Signals,
+    pub cursor: Option<f64>,
+    pub playing: bool,
+    pub selected: Option<Block>,
+}
+
+/// The play button and the time slider of the shared cursor.
+fn timeline_ui(ui: &mut egui::Ui, view: &PlotsView<'_>, horizon: f64, commands: &mut Vec<Command>) {
+    ui.horizontal_wrapped(|ui| {
+        let label = if view.playing { "■ Pause" } else { "▶ Play" };
+        if ui
+            .button(label)
+            .on_hover_text("animate the first path through time: every time plot and the block diagram follow [P]")
+            .clicked()
+        {
+            commands.push(Command::Play(!view.playing));
+        }
+        let mut t = view.cursor.unwrap_or(0.0);
+        let name = ui.label("t");
+        ui.spacing_mut().slider_width = (ui.available_width() - 120.0).clamp(80.0, 500.0);
+        let r = ui
+            .add(
+                egui::Slider::new(&mut t, 0.0..=horizon)
+                    .show_value(false)
+                    .clamping(egui::SliderClamping::Always),
+            )
+            .on_hover_text("the shared time cursor: drag to scrub, or hover any time plot")
+            .labelled_by(name.id);
+        if r.changed() {
+            commands.push(Command::Scrub(t));
+        }
+        ui.label(match view.cursor {
+            Some(t) => format!("{} s", short(t)),
+            None => "hover a plot".into(),
+        });
+    });
+}
+
 /// The plots page.
 pub fn plots_page_ui(
     ui: &mut egui::Ui,
-    results: &Results,
-    editor: &Editor,
-    preset: Option<&'static str>,
+    view: &PlotsView<'_>,
     pc: &mut PlotCtx<'_>,
+    commands: &mut Vec<Command>,
 ) {
+    let (results, editor) = (view.results, view.editor);
     let revision = editor.revision();
-    design_strip_ui(ui, results, editor, preset);
+    let strip = ui
+        .scope(|ui| design_strip_ui(ui, results, editor, view.preset))
+        .response
+        .rect;
+    if strip.height() > 1.0 {
+        pc.highlight(ui, "verdict", strip);
+    }
+    egui::CollapsingHeader::new(RichText::new("Block diagram (the paper's Figure 1)").strong())
+        .id_salt("diagram")
+        .default_open(true)
+        .show(ui, |ui| {
+            let rect = diagram_ui(ui, view.signals, view.selected, commands);
+            pc.probe.record_scrolled(ui, "diagram", rect);
+            pc.highlight(ui, "diagram", rect);
+            if let Some(b) = view.selected {
+                line(
+                    ui,
+                    RichText::new(format!("{}: {}", b.name(), b.explanation())).small(),
+                );
+            } else {
+                line(
+                    ui,
+                    RichText::new("Click a block to see what it does and select its matrices.")
+                        .small(),
+                );
+            }
+        });
     if let Some(sim) = &results.simulation {
         stale_note(ui, sim, revision);
         let s = &sim.report;
@@ -601,12 +684,23 @@ pub fn plots_page_ui(
                 .strong(),
             );
         }
+        timeline_ui(ui, view, s.horizon, commands);
         title(
             ui,
             "Regulated error e_p: paths, Monte-Carlo mean and 5–95 % band, exact mean",
-            "e_p = y_p − y_w; the exact mean solves a linear ODE (Poisson sampling)",
+            glossary::help("e_p"),
         );
         plots::e_p_plot_ui(ui, s, pc);
+        title(
+            ui,
+            if s.baseline.is_some() {
+                "e_p and the estimates that drive the internal model: the hybrid observer's ê_p, and the zero-order hold's held sample"
+            } else {
+                "e_p and the hybrid observer's estimate ê_p for one path: the prediction between samples, the innovation at each sample"
+            },
+            glossary::help("e_p_hat"),
+        );
+        plots::observer_plot_ui(ui, s, pc);
         title(
             ui,
             "y_p against y_w for one path: the samples as dots, the unmeasured part dashed",
@@ -616,20 +710,20 @@ pub fn plots_page_ui(
         title(
             ui,
             "Second moment of the estimation error E‖χ̃‖² (log): Monte-Carlo, exact, LMI bound",
-            "χ̃ is the hybrid observer's estimation error; γ is its guaranteed mean-square decay",
+            glossary::help("chi_tilde"),
         );
         plots::second_moment_plot_ui(ui, s, pc);
         let two_columns = ui.available_width() > 820.0;
         let half = |ui: &mut egui::Ui, pc: &mut PlotCtx<'_>, first: bool| {
             if first {
-                title(
-                    ui,
-                    "Inter-sample gaps",
-                    "exponential with mean 1/λ under Poisson sampling",
-                );
+                title(ui, "Inter-sample gaps", glossary::help("max_gap"));
                 plots::gaps_plot_ui(ui, s, pc);
             } else {
-                title(ui, "Control input u and plant states of one path", "");
+                title(
+                    ui,
+                    "Control input u and plant states of one path",
+                    "u = C_ζ ζ + D_ζ u_G [eq:stab]",
+                );
                 plots::input_states_plot_ui(ui, s, pc);
             }
         };
@@ -663,7 +757,7 @@ pub fn plots_page_ui(
         title(
             ui,
             "λ(γ): LMI minimum sampling rate, the bound for every design, the exact rate of each design",
-            "each LMI point is a design certified at (γ, λ); its exact rate is never below γ",
+            glossary::help("lambda_min"),
         );
         plots::curve_plot_ui(ui, &curve.report, current, pc);
     }

@@ -40,6 +40,13 @@ pub fn welcome_ui(ctx: &egui::Context, commands: &mut Vec<Command>) {
             ui.add_space(8.0);
             ui.horizontal_wrapped(|ui| {
                 if ui
+                    .button(egui::RichText::new("Take the tour").strong())
+                    .on_hover_text("eight steps through the paper's story, each computed live")
+                    .clicked()
+                {
+                    commands.push(Command::StartTour);
+                }
+                if ui
                     .button("Edit the matrices")
                     .on_hover_text("the editor: plant, exosystem, λ and γ")
                     .clicked()

@@ -14,6 +14,8 @@
 //  3. repeats the layout check on a 390×844 phone at devicePixelRatio 2, where the canvas
 //     must have 2 pixels per CSS pixel (not a blurry upscale);
 //  4. runs #preset=example1&run=all and checks the reported outcome (feasible synthesis);
+//  5. follows the first three steps of the built-in tour (#lesson=tour), paging with
+//     PageDown as a presenter's remote does, each step complete with its numbers;
 // and takes a screenshot at each size, checked not to be blank.
 import { chromium } from "playwright-core";
 import { readFileSync } from "node:fs";
@@ -170,6 +172,28 @@ function notBlank(file, label) {
   if (ready < 0 || (outcome >= 0 && ready > outcome)) fail("work finished before the worker said ready");
   if (!result.startsWith("ok:") || !result.includes("feasible=true")) fail(result);
   ok(`run=all: ${result}`);
+  await context.close();
+}
+
+// 5. The first three steps of the tour, through the real worker, paged like a presenter.
+{
+  const { context, page } = await open(1280, 720, 1, `${base}#lesson=tour`);
+  for (let step = 1; step <= 3; step++) {
+    if (step > 1) {
+      await page.mouse.click(1270, 712); // the status line: focus the canvas, press nothing
+      await page.keyboard.press("PageDown");
+    }
+    await waitFor(page, `tour step ${step} complete`,
+      (k) => (document.body.dataset.sporadicLesson ?? "").startsWith(`${k}/`) &&
+             (document.body.dataset.sporadicLesson ?? "").includes("complete"), step);
+    await page.waitForTimeout(1200);
+    const report = await layout(page);
+    checkLayout(report, `tour step ${step}`);
+    if (!report.items.some((i) => i.name === "lesson")) fail(`tour step ${step}: no lesson card`);
+    await page.screenshot({ path: `${out}/tour-step-${step}.png` });
+    notBlank(`${out}/tour-step-${step}.png`, `tour step ${step}`);
+    ok(`tour: ${await attr(page, "sporadicLesson")}`);
+  }
   await context.close();
 }
 

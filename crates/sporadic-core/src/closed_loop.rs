@@ -50,6 +50,9 @@ pub struct ClosedLoop {
     pub error_output: DMatrix<f64>,
     /// u = C_ζ ζ + D_ζ K z (m × dim).
     pub input_output: DMatrix<f64>,
+    /// The front end's estimate of e_p that drives the internal model (p × dim): ê_p = H χ =
+    /// H2 χ₁ for the observer [eq:h.o], the held sample y_hold for the zero-order hold.
+    pub estimate_output: DMatrix<f64>,
     /// χ̃ = (x̃_α − χ₁, χ₂ − H2 χ̃₁) as a linear map of s ((n+p) × dim); observer only.
     pub chi_tilde: Option<DMatrix<f64>>,
     /// x̃_α = (x_M − X_M w, z − Z w) (n × dim), when Property 1 holds.
@@ -166,6 +169,17 @@ pub fn closed_loop(
     put(&mut input_output, &(0..m), &lay.zeta, &st.c);
     put(&mut input_output, &(0..m), &lay.z, &(&st.d * &im.k));
 
+    let mut estimate_output = DMatrix::zeros(p, dim);
+    match front_end {
+        FrontEnd::Observer => put(&mut estimate_output, &(0..p), &lay.chi1, &design.h2),
+        FrontEnd::ZeroOrderHold => put(
+            &mut estimate_output,
+            &(0..p),
+            &lay.chi2,
+            &DMatrix::identity(p, p),
+        ),
+    }
+
     let x_alpha_tilde = design.property1.as_ref().map(|p1| {
         // x̃_α = (x_p, ζ, z) − [X_M; Z] w
         let mut t = DMatrix::zeros(n, dim);
@@ -196,6 +210,7 @@ pub fn closed_loop(
         jump,
         error_output,
         input_output,
+        estimate_output,
         chi_tilde,
         x_alpha_tilde,
     })

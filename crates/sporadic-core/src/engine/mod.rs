@@ -61,6 +61,9 @@ pub struct DisplayedPath {
     pub sample_times: Vec<f64>,
     /// [time][component] on the grid.
     pub e_p: Vec<Vec<f64>>,
+    /// The front end's estimate ê_p on the grid: H2 χ₁ for the observer (it flows between
+    /// samples by the observer's own model), the held sample for the zero-order hold.
+    pub e_p_hat: Vec<Vec<f64>>,
     pub y_p: Vec<Vec<f64>>,
     pub y_w: Vec<Vec<f64>>,
     pub u: Vec<Vec<f64>>,
@@ -82,11 +85,15 @@ impl DisplayedPath {
                     .iter()
                     .chain(&j.after)
                     .chain(&j.measured_y_p)
+                    .chain(&j.sampled_e_p)
+                    .chain(&j.e_p_hat)
+                    .chain(&j.reset)
                     .any(|v| !v.is_finite())
             })
             .map_or(usize::MAX, |j| time.partition_point(|t| *t < j.time));
         [
             row(&self.e_p),
+            row(&self.e_p_hat),
             row(&self.y_p),
             row(&self.y_w),
             row(&self.u),
@@ -103,6 +110,7 @@ impl DisplayedPath {
     pub(crate) fn truncate(&mut self, len: usize, time: &[f64]) {
         for series in [
             &mut self.e_p,
+            &mut self.e_p_hat,
             &mut self.y_p,
             &mut self.y_w,
             &mut self.u,
@@ -124,6 +132,13 @@ pub struct JumpRecord {
     pub after: Vec<f64>,
     /// y_p(t_k) as sampled (with noise).
     pub measured_y_p: Vec<f64>,
+    /// e_p(t_k) as sampled (with noise): what the front end receives.
+    pub sampled_e_p: Vec<f64>,
+    /// ê_p(t_k⁻), the estimate just before the sample.
+    pub e_p_hat: Vec<f64>,
+    /// What the sample resets: the innovation χ₂⁺ = e_p(t_k) − ê_p(t_k⁻) for the observer
+    /// [eq:h.o], the held value y_hold⁺ = e_p(t_k) for the zero-order hold.
+    pub reset: Vec<f64>,
 }
 
 /// e_p of every path on the grid, kept in the engine's batches: batch b holds paths
@@ -159,6 +174,8 @@ pub struct EngineOutput {
 
 struct Readouts {
     error: SparseRows,
+    estimate: DMatrix<f64>,
+    reset: std::ops::Range<usize>,
     y_p: DMatrix<f64>,
     y_w: DMatrix<f64>,
     u: DMatrix<f64>,
@@ -181,6 +198,8 @@ fn readouts(cl: &ClosedLoop) -> Readouts {
     };
     Readouts {
         error: SparseRows::of(&cl.error_output),
+        estimate: cl.estimate_output.clone(),
+        reset: cl.layout.chi2.clone(),
         y_p: split(&cl.layout.x_p, 1.0),
         y_w: split(&cl.layout.w, -1.0),
         u: cl.input_output.clone(),
@@ -319,6 +338,7 @@ fn run_batch_impl<const FMA: bool>(
             index: first + l,
             sample_times: req.events[first + l].times.clone(),
             e_p: Vec::with_capacity(steps + 1),
+            e_p_hat: Vec::with_capacity(steps + 1),
             y_p: Vec::with_capacity(steps + 1),
             y_w: Vec::with_capacity(steps + 1),
             u: Vec::with_capacity(steps + 1),
@@ -333,6 +353,7 @@ fn run_batch_impl<const FMA: bool>(
             let y_w = rows_of_vec(&out.y_w, &col);
             dp.e_p
                 .push(y_p.iter().zip(&y_w).map(|(a, b)| a - b).collect());
+            dp.e_p_hat.push(rows_of_vec(&out.estimate, &col));
             dp.y_p.push(y_p);
             dp.y_w.push(y_w);
             dp.u.push(rows_of_vec(&out.u, &col));
@@ -397,11 +418,15 @@ fn run_batch_impl<const FMA: bool>(
                         after[comp] += delta[r] + noise[r];
                     }
                     let y = rows_of_vec(&out.y_p, &before);
+                    let y_w = rows_of_vec(&out.y_w, &before);
                     displayed[k].jumps.push(JumpRecord {
                         time,
+                        measured_y_p: y.iter().zip(&noise).map(|(a, b)| a + b).collect(),
+                        sampled_e_p: (0..p).map(|r| y[r] - y_w[r] + noise[r]).collect(),
+                        e_p_hat: rows_of_vec(&out.estimate, &before),
+                        reset: out.reset.clone().map(|i| after[i]).collect(),
                         before: before.iter().copied().collect(),
                         after: after.iter().copied().collect(),
-                        measured_y_p: y.iter().zip(&noise).map(|(a, b)| a + b).collect(),
                     });
                 }
                 for (dv, nv) in delta[..p].iter_mut().zip(&noise) {

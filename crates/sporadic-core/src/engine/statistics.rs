@@ -15,6 +15,11 @@ pub struct PathStatistics {
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub stderr_e_p: Option<Vec<Vec<f64>>>,
     pub quantiles: Quantiles,
+    /// √(mean of ‖e_p‖² over the paths and the grid times of the second half of the horizon):
+    /// one number for how well this front end regulates once transients have faded. Absent
+    /// when a value there is not finite (a diverging loop).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub late_rms_e_p: Option<f64>,
 }
 
 #[derive(Clone, Debug, Serialize, Deserialize, PartialEq)]
@@ -38,6 +43,9 @@ fn quantile(sorted: &[f64], q: f64) -> f64 {
 impl PathStatistics {
     /// Keeps the first `len` grid times.
     pub(crate) fn truncate(&mut self, len: usize) {
+        if len < self.mean_e_p.len() {
+            self.late_rms_e_p = None;
+        }
         self.mean_e_p.truncate(len);
         if let Some(s) = self.stderr_e_p.as_mut() {
             s.truncate(len);
@@ -86,10 +94,15 @@ pub fn statistics(e_p: &EpSamples) -> PathStatistics {
     let mut stderr = Vec::with_capacity(steps + 1);
     let (mut q05, mut q50, mut q95) = (Vec::new(), Vec::new(), Vec::new());
     let mut values = Vec::with_capacity(paths);
+    let (mut late_sum, mut late_count) = (0.0, 0usize);
     for t in 0..=steps {
         let (mut m_row, mut s_row, mut a, mut b, mut c) = (vec![], vec![], vec![], vec![], vec![]);
         for r in 0..p {
             e_p.at(t, r, &mut values);
+            if 2 * t >= steps {
+                late_sum += values.iter().map(|v| v * v).sum::<f64>();
+                late_count += paths;
+            }
             let m: f64 = values.iter().sum::<f64>() / n;
             let var = if paths > 1 {
                 values.iter().map(|v| (v - m) * (v - m)).sum::<f64>() / (n - 1.0)
@@ -116,6 +129,12 @@ pub fn statistics(e_p: &EpSamples) -> PathStatistics {
             p05: q05,
             p50: q50,
             p95: q95,
+        },
+        // late_sum adds ‖e_p‖² over (path, time) pairs; there are late_count / p of them.
+        late_rms_e_p: {
+            let pairs = late_count / p.max(1);
+            let rms = (late_sum / pairs.max(1) as f64).sqrt();
+            (pairs > 0 && rms.is_finite()).then_some(rms)
         },
     }
 }

@@ -100,7 +100,7 @@ pub(super) fn simulation(model: &Model, design: &Design) -> Result<EventLimits> 
         ));
     }
     let (m, np) = (design.dims.inputs, design.dims.plant_states);
-    let displayed = sim.displayed * (sim.steps + 1) * (2 * p + m + np);
+    let displayed = sim.displayed * (sim.steps + 1) * (4 * p + m + np);
     if displayed > MAX_DISPLAYED_VALUES {
         return Err(refuse(
             "simulation.displayed_paths",

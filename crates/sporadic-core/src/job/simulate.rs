@@ -132,7 +132,14 @@ impl FrontEndReport {
             pick(e, keep);
         }
         for d in &mut self.displayed {
-            for series in [&mut d.e_p, &mut d.y_p, &mut d.y_w, &mut d.u, &mut d.x_p] {
+            for series in [
+                &mut d.e_p,
+                &mut d.e_p_hat,
+                &mut d.y_p,
+                &mut d.y_w,
+                &mut d.u,
+                &mut d.x_p,
+            ] {
                 pick(series, keep);
             }
         }

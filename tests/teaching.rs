@@ -91,6 +91,7 @@ fn expected(h: &H, placeholder: &str) -> String {
         serde_json::Value::Number(n) => n.to_string(),
         serde_json::Value::Bool(true) => "yes".into(),
         serde_json::Value::Bool(false) => "no".into(),
+        serde_json::Value::String(text) => text.clone(),
         other => panic!("{placeholder}: not a number: {other}"),
     }
 }

@@ -57,15 +57,17 @@ pub fn actions_ui(
                 commands.push(Command::Cancel);
             }
         });
-        if !view.valid {
-            ui.add(
-                egui::Label::new(
-                    egui::RichText::new("the scenario has errors: jobs run on the last valid one")
-                        .small(),
-                )
-                .wrap(),
-            );
-        }
+        // Always one line, so typing an error does not push the editor down.
+        let line = if view.valid {
+            egui::RichText::new("jobs run on the scenario below")
+                .small()
+                .weak()
+        } else {
+            egui::RichText::new("the scenario has errors: jobs run on the last valid one")
+                .small()
+                .color(egui::Color32::from_rgb(170, 110, 0))
+        };
+        ui.add(egui::Label::new(line).truncate());
         ui.horizontal_wrapped(|ui| {
             let live = ui.checkbox(&mut settings.live, "live").on_hover_text(
                 "while λ or γ moves: re-synthesize and run a small Monte-Carlo (the plots follow)",

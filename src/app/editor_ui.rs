@@ -18,8 +18,21 @@ pub fn symbol_help(key: &str) -> &'static str {
     super::glossary::help(key)
 }
 
+/// The symbol shown beside a field: the paper's (A_ζ, not a second "A").
+fn display_name(key: &str) -> &str {
+    match key {
+        "stabilizer.A" => "A_ζ",
+        "stabilizer.B" => "B_ζ",
+        "stabilizer.C" => "C_ζ",
+        "stabilizer.D" => "D_ζ",
+        "simulation.initial.x_p" => "x_p(0)",
+        "simulation.initial.w" => "w(0)",
+        other => other.rsplit('.').next().unwrap_or(other),
+    }
+}
+
 /// Width of the symbol column left of each matrix field.
-const SYMBOL_WIDTH: f32 = 34.0;
+const SYMBOL_WIDTH: f32 = 44.0;
 
 fn focus_request_id() -> egui::Id {
     egui::Id::unique("sporadic-focus-request")
@@ -47,7 +60,7 @@ fn matrix_field_ui(ui: &mut egui::Ui, editor: &mut Editor, key: &str, now: f64) 
     let Some(text) = editor.text(key).cloned() else {
         return;
     };
-    let label = key.rsplit('.').next().unwrap_or(key).to_string();
+    let label = display_name(key).to_string();
     let open_id = grid_open_id(key);
     ui.push_id(("field", key), |ui| {
         let mut buffer = text.clone();
@@ -182,11 +195,11 @@ fn grid_ui(ui: &mut egui::Ui, editor: &mut Editor, key: &str, now: f64) {
     });
 }
 
-/// The bounds of the λ slider [1/s]: 2.7 decades over the slider's width, so a 40 px drag
-/// moves λ by less than a factor of 3 (the number box beside it takes any value).
-pub const LAMBDA_SLIDER: std::ops::RangeInclusive<f64> = 0.1..=50.0;
+/// The bounds of the λ slider [1/s]: two decades over the slider's width, so a 40 px drag
+/// moves λ by less than a factor of 3 even in a narrow panel (the number box takes any value).
+pub const LAMBDA_SLIDER: std::ops::RangeInclusive<f64> = 0.2..=20.0;
 /// The bounds of the γ slider [1/s].
-pub const GAMMA_SLIDER: std::ops::RangeInclusive<f64> = 0.005..=5.0;
+pub const GAMMA_SLIDER: std::ops::RangeInclusive<f64> = 0.01..=2.0;
 
 /// λ or γ: a logarithmic slider as wide as the panel allows and an exact number that commits
 /// on Enter; returns whether the value changed.

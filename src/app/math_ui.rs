@@ -18,10 +18,16 @@ impl MathWindow {
         egui::Window::new("The mathematics (docs/math.md)")
             .id(egui::Id::unique("math-window"))
             .open(&mut open)
+            .default_pos([screen.left() + screen.width() * 0.12, screen.top() + 40.0])
             .default_size([
-                (screen.width() * 0.6).clamp(300.0, 900.0),
-                (screen.height() * 0.75).clamp(300.0, 900.0),
+                (screen.width() * 0.76).clamp(300.0, 1300.0),
+                (screen.height() * 0.8).clamp(300.0, 1000.0),
             ])
+            .constrain_to(
+                screen
+                    .shrink2(egui::vec2(0.0, 14.0))
+                    .translate(egui::vec2(0.0, 14.0)),
+            )
             .max_width((screen.width() - 16.0).max(200.0))
             .vscroll(false)
             .show(ctx, |ui| {

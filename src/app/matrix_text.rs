@@ -52,9 +52,16 @@ fn number(s: &str) -> Result<f64, String> {
 
 /// `[a b; c d]`, brackets optional, rows by `;` or new lines, entries by spaces or commas.
 fn parse_matlab(t: &str) -> Result<Rows, String> {
-    let inner = t
-        .strip_prefix('[')
-        .map_or(t, |r| r.strip_suffix(']').unwrap_or(r));
+    let inner = match t.strip_prefix('[') {
+        Some(rest) => match rest.rfind(']') {
+            Some(end) if !rest[end + 1..].trim().is_empty() => {
+                return Err(format!("unexpected '{}' after ']'", rest[end + 1..].trim()));
+            }
+            Some(end) => &rest[..end],
+            None => return Err("missing ']' at the end".into()),
+        },
+        None => t,
+    };
     if inner.contains('[') || inner.contains(']') {
         return Err("unbalanced brackets".into());
     }
@@ -182,6 +189,14 @@ mod tests {
         assert!(parse_matrix("[[1, 2], [3, 4]").is_err());
         assert!(parse_matrix("").is_err());
         assert_eq!(parse_matrix("[1 inf]"), Err("'inf' is not finite".into()));
+        assert_eq!(
+            parse_matrix("[-2 1; 0 0.8] x"),
+            Err("unexpected 'x' after ']'".into())
+        );
+        assert_eq!(
+            parse_matrix("[1 2; 3 4"),
+            Err("missing ']' at the end".into())
+        );
     }
 
     #[test]

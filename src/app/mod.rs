@@ -38,7 +38,7 @@ pub mod timeline;
 pub mod welcome_ui;
 
 use sporadic_core::SimulationOverrides;
-use sporadic_core::job::{Job, JobOutput};
+use sporadic_core::job::Job;
 use sporadic_core::scenario::Scenario;
 
 use crate::runner::{Request, Runner};
@@ -712,14 +712,14 @@ impl SporadicApp {
             let in_pipeline = ticket.from_pipeline && self.pipeline.is_some();
             match finished.outcome {
                 Ok(output) => {
+                    // Blocked: the answer leaves the rest of the pipeline without what it needs.
+                    let blocked =
+                        in_pipeline && self.pipeline.as_ref().is_some_and(|p| p.blocks(&output));
                     let next = if in_pipeline {
                         self.pipeline.as_mut().and_then(|p| p.advance(&output))
                     } else {
                         None
                     };
-                    let blocked = in_pipeline
-                        && next.is_none()
-                        && !matches!(output, JobOutput::Simulation(_));
                     self.session.status.message = Some(format!(
                         "{}: done in {}",
                         ticket.label,
@@ -737,7 +737,7 @@ impl SporadicApp {
                             let p = self.pipeline.take();
                             if blocked {
                                 self.session.status.error = Some(format!(
-                                    "Run all stopped after {}: nothing to simulate",
+                                    "stopped after {}: it leaves nothing to simulate",
                                     ticket.label
                                 ));
                             }
@@ -942,11 +942,28 @@ impl SporadicApp {
         });
         ui.separator();
         let tab = self.settings.tab;
+        // The time cursor stays in view above the scrolling plots.
+        if tab == Tab::Plots
+            && let Some(sim) = &self.results.simulation
+        {
+            let view = results_ui::PlotsView {
+                results: &self.results,
+                editor: &self.editor,
+                preset: self.session.preset,
+                signals: &diagram_ui::Signals::default(),
+                cursor: self.session.timeline.cursor,
+                playing: self.session.timeline.playing,
+                selected: self.session.selected_block,
+            };
+            results_ui::timeline_ui(ui, &view, sim.report.horizon, commands);
+        }
         let scroll = egui::ScrollArea::vertical()
             .id_salt(("central", tab_salt(tab)))
             .auto_shrink([false, false])
             .show(ui, |ui| match tab {
                 Tab::Scenario => {
+                    // On a phone the scroll bar overlays the content: keep clear of it.
+                    ui.set_max_width(ui.available_width() - 10.0);
                     self.actions_ui(ui, commands);
                     ui.separator();
                     *rates_changed |= self.editor_ui(ui);
@@ -1116,7 +1133,8 @@ impl eframe::App for SporadicApp {
         });
         probe.record(ui, "panel:menu", menu.response.rect);
         let status = egui::Panel::bottom("status").show(ui, |ui| {
-            status_ui::status_ui(ui, &self.jobs, &self.session.status, &mut commands);
+            let stale = self.results.any_stale(self.editor.revision());
+            status_ui::status_ui(ui, &self.jobs, &self.session.status, stale, &mut commands);
         });
         probe.record(ui, "panel:status", status.response.rect);
         if mode == Mode::Wide {
@@ -1149,7 +1167,13 @@ impl eframe::App for SporadicApp {
         probe.record(ui, "panel:central", central.response.rect);
 
         if self.session.welcome_open {
-            welcome_ui::welcome_ui(&ctx, &mut commands);
+            let loaded = self
+                .editor
+                .last_valid
+                .name
+                .clone()
+                .unwrap_or_else(|| "The scenario".into());
+            welcome_ui::welcome_ui(&ctx, &loaded, &mut commands);
         }
         if let Some(math) = self.session.math.as_mut()
             && !math.show(&ctx)

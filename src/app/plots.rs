@@ -164,7 +164,10 @@ impl PlotCtx<'_> {
                 egui::StrokeKind::Outside,
             );
             if std::mem::take(&mut self.scroll_to_look_at) {
-                ui.scroll_to_rect(rect, Some(egui::Align::TOP));
+                // The title above the plot comes into view with it.
+                let with_title =
+                    egui::Rect::from_min_max(rect.min - egui::vec2(0.0, 48.0), rect.max);
+                ui.scroll_to_rect(with_title, Some(egui::Align::TOP));
             }
         }
     }
@@ -759,16 +762,24 @@ pub fn gaps_plot_ui(ui: &mut egui::Ui, sim: &SimulationReport, pc: &mut PlotCtx<
         density.clone()
     });
     let r = plot_base("gaps_plot", pc.height, pc.drag)
-        .x_axis_label("gap [s]")
         .y_axis_label("count")
         .show(ui, |pu| {
             pu.bar_chart(BarChart::new("inter-sample gaps", bars).color(style.measured));
-            pu.line(
-                Line::new(
-                    format!("λ e^(−λx), λ = {}", crate::app::format::short(rate)),
-                    PlotPoints::from(density),
+            let name = if matches!(
+                sim.process,
+                sporadic_core::scenario::SamplingProcess::Poisson { .. }
+            ) {
+                format!("λ e^(−λx), λ = {}", crate::app::format::short(rate))
+            } else {
+                format!(
+                    "for comparison: Poisson of the same mean, λ e^(−λx), λ = {}",
+                    crate::app::format::short(rate)
                 )
-                .color(style.exact),
+            };
+            pu.line(
+                Line::new(name, PlotPoints::from(density))
+                    .color(style.exact)
+                    .style(LineStyle::Dashed { length: 6.0 }),
             );
         });
     pc.done(ui, "plot:gaps", &r, false);
@@ -803,7 +814,6 @@ pub fn curve_plot_ui(
     out.add("curve", "bound for every design", || bound.clone());
     out.add("curve", "exact rate of each design", || exact.clone());
     let r = plot_base("curve_plot", pc.height + 40.0, pc.drag)
-        .x_axis_label("γ (mean-square decay rate) [1/s]")
         .y_axis_label("λ [1/s]")
         .show(ui, |pu| {
             pu.line(

@@ -68,6 +68,18 @@ impl Results {
         };
     }
 
+    /// Some answer was computed on another revision than `revision`.
+    pub fn any_stale(&self, revision: u64) -> bool {
+        let r = |x: Option<u64>| x.is_some_and(|v| v != revision);
+        r(self.check.as_ref().map(|s| s.revision))
+            || r(self.synthesis.as_ref().map(|s| s.revision))
+            || r(self.max_decay.as_ref().map(|s| s.revision))
+            || r(self.min_rate.as_ref().map(|s| s.revision))
+            || r(self.curve.as_ref().map(|s| s.revision))
+            || r(self.verify.as_ref().map(|s| s.revision))
+            || r(self.simulation.as_ref().map(|s| s.revision))
+    }
+
     pub fn is_empty(&self) -> bool {
         self.check.is_none()
             && self.synthesis.is_none()

@@ -93,7 +93,7 @@ fn stale_note<T>(ui: &mut egui::Ui, answer: &Stamped<T>, revision: u64) -> bool 
         line(
             ui,
             RichText::new(format!(
-                "⚠ stale: computed for the {} before the scenario changed; run it again",
+                "⚠ stale: these are the results of the {} on the scenario before your last change; press ▶ Run all (R) to update",
                 answer.label
             ))
             .color(WARN),
@@ -601,7 +601,12 @@ pub struct PlotsView<'a> {
 }
 
 /// The play button and the time slider of the shared cursor.
-fn timeline_ui(ui: &mut egui::Ui, view: &PlotsView<'_>, horizon: f64, commands: &mut Vec<Command>) {
+pub fn timeline_ui(
+    ui: &mut egui::Ui,
+    view: &PlotsView<'_>,
+    horizon: f64,
+    commands: &mut Vec<Command>,
+) {
     ui.horizontal_wrapped(|ui| {
         let label = if view.playing { "■ Pause" } else { "▶ Play" };
         if ui
@@ -627,7 +632,7 @@ fn timeline_ui(ui: &mut egui::Ui, view: &PlotsView<'_>, horizon: f64, commands: 
         }
         ui.label(match view.cursor {
             Some(t) => format!("{} s", short(t)),
-            None => "hover a plot".into(),
+            None => "hover or drag".into(),
         });
     });
 }
@@ -684,39 +689,42 @@ pub fn plots_page_ui(
                 .strong(),
             );
         }
-        timeline_ui(ui, view, s.horizon, commands);
         title(
             ui,
-            "Regulated error e_p: paths, Monte-Carlo mean and 5–95 % band, exact mean",
+            "Regulated error e_p against t [s]: paths, Monte-Carlo mean and 5–95 % band, exact mean",
             glossary::help("e_p"),
         );
         plots::e_p_plot_ui(ui, s, pc);
         title(
             ui,
             if s.baseline.is_some() {
-                "e_p and the estimates that drive the internal model: the hybrid observer's ê_p, and the zero-order hold's held sample"
+                "e_p and the estimates that drive the internal model, against t [s]: the hybrid observer's ê_p, and the zero-order hold's held sample"
             } else {
-                "e_p and the hybrid observer's estimate ê_p for one path: the prediction between samples, the innovation at each sample"
+                "e_p and the hybrid observer's estimate ê_p for one path, against t [s]: the prediction between samples, the innovation at each sample"
             },
             glossary::help("e_p_hat"),
         );
         plots::observer_plot_ui(ui, s, pc);
         title(
             ui,
-            "y_p against y_w for one path: the samples as dots, the unmeasured part dashed",
+            "y_p against y_w for one path, t [s]: the samples as dots, the unmeasured part dashed",
             "the controller sees y_p only at the dots",
         );
         plots::tracking_plot_ui(ui, s, pc);
         title(
             ui,
-            "Second moment of the estimation error E‖χ̃‖² (log): Monte-Carlo, exact, LMI bound",
+            "Second moment of the estimation error E‖χ̃‖² (log) against t [s]: Monte-Carlo, exact, LMI bound",
             glossary::help("chi_tilde"),
         );
         plots::second_moment_plot_ui(ui, s, pc);
         let two_columns = ui.available_width() > 820.0;
         let half = |ui: &mut egui::Ui, pc: &mut PlotCtx<'_>, first: bool| {
             if first {
-                title(ui, "Inter-sample gaps", glossary::help("max_gap"));
+                title(
+                    ui,
+                    "Inter-sample gaps: count against the gap length [s]",
+                    glossary::help("max_gap"),
+                );
                 plots::gaps_plot_ui(ui, s, pc);
             } else {
                 title(
@@ -756,7 +764,7 @@ pub fn plots_page_ui(
         );
         title(
             ui,
-            "λ(γ): LMI minimum sampling rate, the bound for every design, the exact rate of each design",
+            "λ [1/s] against γ [1/s]: LMI minimum sampling rate, the bound for every design, the exact rate of each design",
             glossary::help("lambda_min"),
         );
         plots::curve_plot_ui(ui, &curve.report, current, pc);

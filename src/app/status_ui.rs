@@ -7,7 +7,14 @@ use super::jobs::Jobs;
 
 pub const ERROR: egui::Color32 = egui::Color32::from_rgb(200, 40, 30);
 
-pub fn status_ui(ui: &mut egui::Ui, jobs: &Jobs, status: &Status, commands: &mut Vec<Command>) {
+/// `stale`: some result on screen was computed before the scenario's last change.
+pub fn status_ui(
+    ui: &mut egui::Ui,
+    jobs: &Jobs,
+    status: &Status,
+    stale: bool,
+    commands: &mut Vec<Command>,
+) {
     ui.horizontal_wrapped(|ui| {
         if let Some(r) = jobs.running() {
             ui.add(
@@ -32,7 +39,17 @@ pub fn status_ui(ui: &mut egui::Ui, jobs: &Jobs, status: &Status, commands: &mut
                 commands.push(Command::DismissError);
             }
         } else if jobs.running().is_none() {
-            if let Some(m) = &status.message {
+            if stale && jobs.queued().is_none() {
+                ui.label(
+                    egui::RichText::new(
+                        "the scenario changed since these results: ▶ Run all (R) updates them",
+                    )
+                    .color(egui::Color32::from_rgb(170, 110, 0)),
+                );
+                if ui.small_button("▶ Run all").clicked() {
+                    commands.push(Command::RunAll);
+                }
+            } else if let Some(m) = &status.message {
                 ui.add(egui::Label::new(m).wrap());
             } else if !jobs.ready() {
                 ui.label("starting the worker…");

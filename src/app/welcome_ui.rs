@@ -3,7 +3,8 @@
 
 use super::commands::Command;
 
-pub fn welcome_ui(ctx: &egui::Context, commands: &mut Vec<Command>) {
+/// `loaded`: the name of the scenario that was loaded and run.
+pub fn welcome_ui(ctx: &egui::Context, loaded: &str, commands: &mut Vec<Command>) {
     let width = (ctx.content_rect().width() - 32.0).clamp(240.0, 460.0);
     let mut open = true;
     egui::Window::new("Welcome")
@@ -12,6 +13,7 @@ pub fn welcome_ui(ctx: &egui::Context, commands: &mut Vec<Command>) {
         .collapsible(false)
         .resizable(false)
         .default_width(width)
+        .min_width(width)
         .max_width(width)
         .anchor(egui::Align2::CENTER_CENTER, egui::Vec2::ZERO)
         .show(ctx, |ui| {
@@ -29,10 +31,11 @@ pub fn welcome_ui(ctx: &egui::Context, commands: &mut Vec<Command>) {
             ui.add_space(4.0);
             ui.add(
                 egui::Label::new(
-                    egui::RichText::new(
-                        "Example 1 of the paper is loaded and has been run: the plots show its \
-                         Monte-Carlo paths next to the exact mean.",
-                    )
+                    egui::RichText::new(format!(
+                        "{loaded} is loaded and has been run: the plots show its Monte-Carlo \
+                         paths next to the exact mean. On a projector, A+ in the menu bar (or \
+                         Ctrl +) enlarges everything."
+                    ))
                     .small(),
                 )
                 .wrap(),

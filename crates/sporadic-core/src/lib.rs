@@ -55,6 +55,7 @@ pub mod moments;
 pub mod parallel;
 pub mod progress;
 pub mod rates;
+pub mod renewal;
 pub mod sampling;
 pub mod scenario;
 pub mod sdp;

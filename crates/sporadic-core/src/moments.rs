@@ -168,24 +168,145 @@ pub fn second_moment_trajectory(
     step: f64,
     steps: usize,
 ) -> Result<Vec<f64>> {
+    let trace = quadratic_readout(&DMatrix::identity(flow.nrows(), flow.nrows()));
+    let mut out = second_moment_readouts(flow, jump, rate, x0, None, &[trace], step, steps)?;
+    Ok(out.swap_remove(0))
+}
+
+/// The linear functional X ↦ tr(C X Cᵀ) = ⟨CᵀC, X⟩ on the half-vectorization (the
+/// off-diagonal coordinates count twice).
+pub fn quadratic_readout(c: &DMatrix<f64>) -> DVector<f64> {
+    let g = c.transpose() * c;
+    let d = g.nrows();
+    let mut out = DVector::zeros(triangle_len(d));
+    for j in 0..d {
+        for i in 0..=j {
+            out[upper_index(i, j)] = if i == j { g[(i, i)] } else { 2.0 * g[(i, j)] };
+        }
+    }
+    out
+}
+
+/// Readouts ⟨r, vech X(t)⟩ on the grid of the second moment of x' = F x with jumps x ↦ J x
+/// at rate λ, from x(0) = `x0`, with an optional constant input: X' = 𝓛(X) + B (measurement
+/// noise at the resets, docs/math.md §11). The step is exact for both (Van Loan:
+/// exp([[𝓛h, Bh], [0, 0]]) carries ∫₀ʰ e^{𝓛s} ds B in its last column).
+#[allow(clippy::too_many_arguments)]
+pub fn second_moment_readouts(
+    flow: &DMatrix<f64>,
+    jump: &DMatrix<f64>,
+    rate: SamplingRate,
+    x0: &DVector<f64>,
+    input: Option<&DVector<f64>>,
+    readouts: &[DVector<f64>],
+    step: f64,
+    steps: usize,
+) -> Result<Vec<Vec<f64>>> {
     let d = flow.nrows();
+    let dim = triangle_len(d);
     let op = second_moment_generator(flow, jump, rate);
-    let propagator = expm(&(op * step))?;
-    let mut x = DVector::zeros(triangle_len(d));
+    let (propagator, offset) = match input {
+        None => (expm(&(op * step))?, None),
+        Some(b) => {
+            let mut big = DMatrix::zeros(dim + 1, dim + 1);
+            big.view_mut((0, 0), (dim, dim)).copy_from(&(op * step));
+            big.view_mut((0, dim), (dim, 1)).copy_from(&(b * step));
+            let e = expm(&big)?;
+            (
+                e.view((0, 0), (dim, dim)).into_owned(),
+                Some(e.view((0, dim), (dim, 1)).column(0).into_owned()),
+            )
+        }
+    };
+    let mut x = DVector::zeros(dim);
     for j in 0..d {
         for i in 0..=j {
             x[upper_index(i, j)] = x0[i] * x0[j];
         }
     }
-    let diag: Vec<usize> = (0..d).map(|i| upper_index(i, i)).collect();
-    let mut out = Vec::with_capacity(steps + 1);
+    let mut out: Vec<Vec<f64>> = readouts
+        .iter()
+        .map(|_| Vec::with_capacity(steps + 1))
+        .collect();
     for k in 0..=steps {
         if k > 0 {
             x = &propagator * &x;
+            if let Some(c) = &offset {
+                x += c;
+            }
         }
-        out.push(diag.iter().map(|&i| x[i]).sum());
+        for (series, r) in out.iter_mut().zip(readouts) {
+            series.push(r.dot(&x));
+        }
     }
     Ok(out)
+}
+
+/// The exact cost of measurement noise under Poisson sampling (docs/math.md §11).
+#[derive(Clone, Debug, Serialize, Deserialize, PartialEq)]
+pub struct NoiseMoments {
+    /// E‖e_p(t)‖² on the grid, with the noise (σ = 0: the noiseless second moment).
+    pub ms_e_p: Vec<f64>,
+    /// lim E‖e_p(t)‖² (absent when the full loop is not mean-square stable: no limit).
+    pub stationary_ms_e_p: Option<f64>,
+    /// lim E‖χ̃(t)‖².
+    pub stationary_ms_chi_tilde: Option<f64>,
+}
+
+/// E‖e_p(t)‖² with measurement noise of standard deviation σ on each sample, and its limit:
+/// the full loop (x̃_α, χ̃) with the noise entering χ̃₂ at the resets, Y' = 𝓛_F Y + λσ² Ē Ēᵀ,
+/// and lim = −𝓛_F⁻¹ applied to the input (when 𝓛_F is Hurwitz). e_p = H2 x̃_α (Property 1
+/// and the design model as the plant).
+#[allow(clippy::too_many_arguments)]
+pub fn noise_moments(
+    design: &Design,
+    q: &DMatrix<f64>,
+    w: &DMatrix<f64>,
+    rate: SamplingRate,
+    sigma: f64,
+    x0: &DVector<f64>,
+    step: f64,
+    steps: usize,
+) -> Result<NoiseMoments> {
+    let (n, p) = (design.n, design.dims.outputs);
+    let m = error_flow(design, q, w);
+    let (flow, jump) = full_error_system(design, &m);
+    let d = 2 * n + p;
+    let dim = triangle_len(d);
+    // λσ² vech(Ē Ēᵀ): the noise enters the last p coordinates (χ̃₂).
+    let mut input = DVector::zeros(dim);
+    for i in (d - p)..d {
+        input[upper_index(i, i)] = rate.get() * sigma * sigma;
+    }
+    let mut c_e = DMatrix::zeros(p, d);
+    c_e.view_mut((0, 0), (p, n)).copy_from(&design.h2);
+    let read_e = quadratic_readout(&c_e);
+    let mut c_chi = DMatrix::zeros(n + p, d);
+    c_chi.view_mut((0, n), (n + p, n + p)).fill_with_identity();
+    let read_chi = quadratic_readout(&c_chi);
+    let traj = second_moment_readouts(
+        &flow,
+        &jump,
+        rate,
+        x0,
+        (sigma > 0.0).then_some(&input),
+        std::slice::from_ref(&read_e),
+        step,
+        steps,
+    )?;
+    let op = second_moment_generator(&flow, &jump, rate);
+    let stable = spectral_abscissa(&op)? < 0.0;
+    let stationary = if stable {
+        let y = crate::linalg::solve_square(&op, &(-&input), "stationary second moment")?;
+        Some((read_e.dot(&y), read_chi.dot(&y)))
+    } else {
+        None
+    };
+    Ok(NoiseMoments {
+        ms_e_p: traj.into_iter().next().unwrap_or_default(),
+        stationary_ms_e_p: stationary.map(|s| s.0),
+        stationary_ms_chi_tilde: stationary.map(|s| s.1),
+    })
 }
 
 /// E[s(t)] on the grid for a linear flow F with jumps s ↦ J s at Poisson rate λ:

@@ -20,6 +20,10 @@ pub struct PathStatistics {
     /// when a value there is not finite (a diverging loop).
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub late_rms_e_p: Option<f64>,
+    /// Monte-Carlo E‖e_p(t)‖² per time, and its standard error (absent for one path).
+    pub ms_e_p: Vec<f64>,
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub ms_e_p_stderr: Option<Vec<f64>>,
 }
 
 #[derive(Clone, Debug, Serialize, Deserialize, PartialEq)]
@@ -47,6 +51,10 @@ impl PathStatistics {
             self.late_rms_e_p = None;
         }
         self.mean_e_p.truncate(len);
+        self.ms_e_p.truncate(len);
+        if let Some(s) = self.ms_e_p_stderr.as_mut() {
+            s.truncate(len);
+        }
         if let Some(s) = self.stderr_e_p.as_mut() {
             s.truncate(len);
         }
@@ -65,6 +73,10 @@ impl PathStatistics {
             first_non_finite_row(&self.quantiles.p05),
             first_non_finite_row(&self.quantiles.p50),
             first_non_finite_row(&self.quantiles.p95),
+            first_non_finite(&self.ms_e_p),
+            self.ms_e_p_stderr
+                .as_deref()
+                .map_or(usize::MAX, first_non_finite),
         ]
         .into_iter()
         .min()
@@ -95,10 +107,17 @@ pub fn statistics(e_p: &EpSamples) -> PathStatistics {
     let (mut q05, mut q50, mut q95) = (Vec::new(), Vec::new(), Vec::new());
     let mut values = Vec::with_capacity(paths);
     let (mut late_sum, mut late_count) = (0.0, 0usize);
+    let mut ms = Vec::with_capacity(steps + 1);
+    let mut ms_se = Vec::with_capacity(steps + 1);
+    let mut squares = vec![0.0; paths];
     for t in 0..=steps {
+        squares.iter_mut().for_each(|s| *s = 0.0);
         let (mut m_row, mut s_row, mut a, mut b, mut c) = (vec![], vec![], vec![], vec![], vec![]);
         for r in 0..p {
             e_p.at(t, r, &mut values);
+            for (s, v) in squares.iter_mut().zip(&values) {
+                *s += v * v;
+            }
             if 2 * t >= steps {
                 late_sum += values.iter().map(|v| v * v).sum::<f64>();
                 late_count += paths;
@@ -116,6 +135,14 @@ pub fn statistics(e_p: &EpSamples) -> PathStatistics {
             b.push(quantile(&values, 0.50));
             c.push(quantile(&values, 0.95));
         }
+        let m2 = squares.iter().sum::<f64>() / n;
+        let var2 = if paths > 1 {
+            squares.iter().map(|s| (s - m2) * (s - m2)).sum::<f64>() / (n - 1.0)
+        } else {
+            0.0
+        };
+        ms.push(m2);
+        ms_se.push((var2 / n).sqrt());
         mean.push(m_row);
         stderr.push(s_row);
         q05.push(a);
@@ -136,6 +163,8 @@ pub fn statistics(e_p: &EpSamples) -> PathStatistics {
             let rms = (late_sum / pairs.max(1) as f64).sqrt();
             (pairs > 0 && rms.is_finite()).then_some(rms)
         },
+        ms_e_p: ms,
+        ms_e_p_stderr: (paths > 1).then_some(ms_se),
     }
 }
 

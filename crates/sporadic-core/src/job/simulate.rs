@@ -108,6 +108,18 @@ pub struct SimulationReport {
     pub ms_decay_rate: f64,
     pub baseline: Option<FrontEndReport>,
     pub notes: Vec<String>,
+    /// Exact E‖e_p(t)‖² with the measurement noise (docs/math.md §11): Poisson sampling, the
+    /// design model as the plant, within the cost limit of the full state's moment.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub exact_ms_e_p: Option<Vec<f64>>,
+    /// lim E‖e_p(t)‖², exact, when the full loop is mean-square stable.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub stationary_ms_e_p: Option<f64>,
+    /// κ = lim E‖e_p‖² / σ²: what each unit of noise variance costs (noise only).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub noise_gain: Option<f64>,
+    #[serde(flatten)]
+    pub under_process: super::verify::ProcessAnswer,
 }
 
 /// Keeps the rows `keep` of a per-time series.
@@ -128,6 +140,10 @@ impl FrontEndReport {
         pick(&mut st.quantiles.p05, keep);
         pick(&mut st.quantiles.p50, keep);
         pick(&mut st.quantiles.p95, keep);
+        pick(&mut st.ms_e_p, keep);
+        if let Some(s) = st.ms_e_p_stderr.as_mut() {
+            pick(s, keep);
+        }
         if let Some(e) = self.exact_mean_e_p.as_mut() {
             pick(e, keep);
         }
@@ -173,6 +189,7 @@ impl SimulationReport {
             &mut out.ms_x_tilde_mc,
             &mut out.ms_x_tilde_exact,
             &mut out.certificate_bound,
+            &mut out.exact_ms_e_p,
         ]
         .into_iter()
         .flatten()
@@ -326,8 +343,8 @@ pub(super) fn simulate(
         _ => None,
     };
     let mut moment_note = None;
-    let (mut ms_chi_tilde_exact, mut ms_x_tilde_exact) = if let Some(plan) = moment_plan {
-        moment_note = plan.note;
+    let (mut ms_chi_tilde_exact, mut ms_x_tilde_exact) = if let Some(plan) = &moment_plan {
+        moment_note = plan.note.clone();
         exact_second_moments(
             &design,
             &q,
@@ -342,6 +359,23 @@ pub(super) fn simulate(
         .map_or((None, None), |(c, f)| (Some(c), f))
     } else {
         (None, None)
+    };
+    // E‖e_p‖² exactly, with the noise, where the full state's moment is affordable.
+    let noise = match (&moment_plan, &cl.chi_tilde, &cl.x_alpha_tilde) {
+        (Some(plan), Some(tchi), Some(talpha)) if plan.full_state => {
+            let n_ext = design.n;
+            let mut x0 = nalgebra::DVector::zeros(2 * n_ext + p);
+            x0.rows_mut(0, n_ext).copy_from(&(talpha * &s0));
+            x0.rows_mut(n_ext, n_ext + p).copy_from(&(tchi * &s0));
+            Some(crate::moments::noise_moments(
+                &design, &q, &w, rate, run.noise, &x0, run.step, run.steps,
+            )?)
+        }
+        _ => None,
+    };
+    let (mut exact_ms_e_p, stationary_ms_e_p) = match noise {
+        Some(m) => (Some(m.ms_e_p), m.stationary_ms_e_p),
+        None => (None, None),
     };
     let time = run.time_grid();
     let mut certificate_bound = match (certificate, &cl.chi_tilde, theory && !mismatch) {
@@ -396,6 +430,7 @@ pub(super) fn simulate(
         &mut ms_x_tilde_mc,
         &mut ms_x_tilde_exact,
         &mut certificate_bound,
+        &mut exact_ms_e_p,
     ];
     let end = top
         .iter()
@@ -432,7 +467,11 @@ pub(super) fn simulate(
         notes.push("The simulated plant differs from the design model (simulation.true_plant): the exact mean still holds, the second moments of χ̃ and x̃ are not exact.".to_string());
     }
     if run.noise > 0.0 {
-        notes.push(format!("Measurement noise of standard deviation {} on each sampled y_p: it does not change the mean; it adds a floor to the second moments.", run.noise));
+        notes.push(format!("Measurement noise of standard deviation {} on each sampled y_p: it does not change the mean; it adds a floor to the second moments (ms_chi_tilde_exact and ms_x_tilde_exact are the noiseless ones; exact_ms_e_p and stationary_ms_e_p include the noise).", run.noise));
+    }
+    let error_flow = crate::moments::error_flow(&design, &q, &w);
+    if crate::renewal::fourth_moment_grows(&error_flow, &run.process)? {
+        notes.push(format!("The fourth moment of χ̃ grows under {} sampling here (e.g. λ ≤ 4 max Re eig M for Poisson, docs/math.md 7b.10): the Monte-Carlo E‖χ̃‖² then has a relative error that grows exponentially with t, whatever the number of paths.", run.process.name()));
     }
     notes.extend(moment_note);
     if let Some(t) = observer.diverged_at {
@@ -481,5 +520,11 @@ pub(super) fn simulate(
         ms_decay_rate: exact_rates(&design, &q, &w, rate)?.ms_decay_rate,
         baseline,
         notes,
+        noise_gain: stationary_ms_e_p
+            .filter(|_| run.noise > 0.0)
+            .map(|s| s / (run.noise * run.noise)),
+        exact_ms_e_p,
+        stationary_ms_e_p,
+        under_process: super::verify::ProcessAnswer::of(&design, &q, &w, run.process)?,
     })
 }

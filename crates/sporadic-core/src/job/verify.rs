@@ -35,6 +35,46 @@ pub struct VerifyReport {
     /// without bound): `time` and the trajectories end just before it.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub diverged_at: Option<f64>,
+    /// The scenario's sampling process.
+    pub process: crate::scenario::SamplingProcess,
+    /// The design's exact behaviour under it (docs/math.md §7b; for Poisson these equal the
+    /// keys above).
+    #[serde(flatten)]
+    pub under_process: ProcessAnswer,
+}
+
+/// The exact rates of a design under the scenario's sampling process, as `verify` and
+/// `simulate` print them.
+#[derive(Clone, Debug, Serialize, Deserialize, PartialEq)]
+pub struct ProcessAnswer {
+    /// r⋆ of E‖χ̃‖² (absent: no exponential rate, e.g. Pareto; or deadbeat).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub process_ms_decay_rate: Option<f64>,
+    /// The rate of ‖E χ̃‖, where it is exactly computable.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub process_mean_decay_rate: Option<f64>,
+    pub process_mean_square_stable: bool,
+    #[serde(default, skip_serializing_if = "std::ops::Not::not")]
+    pub process_deadbeat: bool,
+    pub process_verdict: String,
+}
+
+impl ProcessAnswer {
+    pub(crate) fn of(
+        design: &crate::design::Design,
+        q: &nalgebra::DMatrix<f64>,
+        w: &nalgebra::DMatrix<f64>,
+        process: crate::scenario::SamplingProcess,
+    ) -> Result<Self> {
+        let r = crate::renewal::process_rates(design, q, w, &process)?;
+        Ok(Self {
+            process_ms_decay_rate: r.ms_decay_rate,
+            process_mean_decay_rate: r.mean_decay_rate,
+            process_mean_square_stable: r.mean_square_stable,
+            process_deadbeat: r.deadbeat,
+            process_verdict: r.verdict,
+        })
+    }
 }
 
 pub(super) fn verify(model: &Model) -> Result<VerifyReport> {
@@ -133,5 +173,7 @@ pub(super) fn verify(model: &Model) -> Result<VerifyReport> {
         trajectories,
         notes: plan.note.into_iter().collect(),
         diverged_at,
+        process: sim.process,
+        under_process: ProcessAnswer::of(&design, q, w, sim.process)?,
     })
 }

@@ -20,8 +20,11 @@ use sporadic_core::scenario::{ProcessKind, SamplingProcess};
 use sporadic_core::synthesis::synthesize_observer as synthesize;
 use sporadic_core::{DecayRate, SamplingRate};
 
+/// (preset, design, Q, W, λ)
+type PresetDesign = (&'static str, Design, DMatrix<f64>, DMatrix<f64>, f64);
+
 /// A design of each preset: its given observer, or one synthesized at its (λ, γ).
-fn designs() -> Vec<(&'static str, Design, DMatrix<f64>, DMatrix<f64>, f64)> {
+fn designs() -> Vec<PresetDesign> {
     let mut out = Vec::new();
     for (name, text) in [
         ("example1", EXAMPLE1),

@@ -102,6 +102,8 @@ pub fn actions_ui(
                     .suffix(" pts"),
             )
             .labelled_by(name.id);
+            ui.checkbox(&mut settings.curve_optimized, "exact-optimal")
+                .on_hover_text("also find, per γ, the smallest λ at which an observer optimized for the exact rate reaches γ (slower): how conservative the LMI is");
         });
     });
 }

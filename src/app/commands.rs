@@ -11,6 +11,10 @@ pub enum Action {
     Curve,
     Verify,
     Simulate,
+    /// The best observer of the structure: maximize the exact rate (docs/math.md §12).
+    Optimize,
+    /// The design's exact rate as the true rate and the process vary (docs/math.md §13).
+    Robustness,
     /// A quick synthesis and small Monte-Carlo after λ or γ moved.
     Live,
 }
@@ -26,6 +30,8 @@ impl Action {
             Action::Curve => "λ(γ) curve",
             Action::Verify => "Verify",
             Action::Simulate => "Monte-Carlo",
+            Action::Optimize => "Optimize",
+            Action::Robustness => "Robustness",
             Action::Live => "Live step",
         }
     }
@@ -40,6 +46,8 @@ impl Action {
             Action::Curve => egui::Key::K,
             Action::Verify => egui::Key::V,
             Action::Simulate => egui::Key::M,
+            Action::Optimize => egui::Key::O,
+            Action::Robustness => egui::Key::B,
             Action::Live => return None,
         })
     }
@@ -56,19 +64,27 @@ impl Action {
             Action::Simulate => {
                 "simulate paths exactly; the observer is the given one or a synthesized one"
             }
+            Action::Optimize => {
+                "maximize the exact mean-square rate over (Q, W) from the LMI design, under the scenario's sampling process"
+            }
+            Action::Robustness => {
+                "the design's exact rate for true mean rates from λ/10 to 10λ, for every sampling process"
+            }
             Action::Live => "re-synthesize and simulate a few paths after λ or γ moved",
         }
     }
 
     /// The buttons of the actions panel, in order.
-    pub const BUTTONS: [Action; 7] = [
+    pub const BUTTONS: [Action; 9] = [
         Action::Check,
         Action::Synthesize,
+        Action::Optimize,
         Action::Verify,
         Action::Simulate,
         Action::MaxDecay,
         Action::MinRate,
         Action::Curve,
+        Action::Robustness,
     ];
 }
 
@@ -105,7 +121,7 @@ pub enum Command {
     Play(bool),
     /// Put the time cursor at t (seconds).
     Scrub(f64),
-    SelectBlock(super::diagram_ui::Block),
+    SelectBlock(super::diagram::Block),
     ShowMath(bool),
 }
 

@@ -14,6 +14,7 @@
 
 pub mod actions_ui;
 pub mod commands;
+pub mod diagram;
 pub mod diagram_ui;
 pub mod editor;
 pub mod editor_ui;
@@ -43,7 +44,7 @@ use sporadic_core::scenario::Scenario;
 
 use crate::runner::{Request, Runner};
 pub use commands::{Action, Command};
-use diagram_ui::Block;
+use diagram::Block;
 use editor::Editor;
 use jobs::{Jobs, Started, Ticket};
 use layout::{LayoutProbe, LayoutReport, Mode};
@@ -632,9 +633,40 @@ impl SporadicApp {
                     decay_to: self.settings.curve_to,
                     points: self.settings.curve_points,
                     threads: None,
+                    optimized: self.settings.curve_optimized,
                 },
-                format!("λ(γ) curve ({} points)", self.settings.curve_points),
+                format!(
+                    "λ(γ) curve ({} points{})",
+                    self.settings.curve_points,
+                    if self.settings.curve_optimized {
+                        ", exact-optimal too"
+                    } else {
+                        ""
+                    }
+                ),
             ),
+            Action::Optimize => (
+                Job::Optimize {
+                    scenario: s,
+                    sampling_rate: None,
+                    process: None,
+                    shape: None,
+                    gain_bound: None,
+                },
+                format!("optimization at λ = {lambda}"),
+            ),
+            Action::Robustness => {
+                let l = s.sampling.rate;
+                (
+                    Job::Robustness {
+                        scenario: s,
+                        rate_from: l / 10.0,
+                        rate_to: l * 10.0,
+                        points: 25,
+                    },
+                    format!("robustness around λ = {lambda}"),
+                )
+            }
             Action::Verify => (
                 Job::Verify { scenario: s },
                 format!("verification at λ = {lambda}"),
@@ -950,7 +982,7 @@ impl SporadicApp {
                 results: &self.results,
                 editor: &self.editor,
                 preset: self.session.preset,
-                signals: &diagram_ui::Signals::default(),
+                signals: &diagram::Signals::default(),
                 cursor: self.session.timeline.cursor,
                 playing: self.session.timeline.playing,
                 selected: self.session.selected_block,

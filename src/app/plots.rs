@@ -218,26 +218,65 @@ fn time_axis_group() -> Id {
 /// Room for y tick labels such as `−0.25` or `1e-12`, so a narrow plot keeps them.
 const Y_AXIS_WIDTH: f32 = 52.0;
 
-/// Settings every plot shares: the wheel scrolls the page, labels keep their room.
+/// Settings every plot shares: the wheel scrolls the page, labels keep their room, tick
+/// labels in four significant digits (never -400000000000), a hover read-out, and a
+/// translucent legend (none on a phone, where it would hide a third of the plot; the titles
+/// name the curves). The axes carry no label of their own — the titles give the units —
+/// because egui_plot drew the x label over the tick labels of short plots.
 fn plot_base<'a>(id: &'static str, height: f32, drag: bool) -> Plot<'a> {
-    Plot::new(id)
-        .legend(Legend::default())
+    let plot = Plot::new(id)
         .height(height)
         .allow_scroll(false)
         .allow_drag(drag)
         .y_axis_min_width(Y_AXIS_WIDTH)
+        .y_axis_formatter(|m, _| tick(m.value))
+        .label_formatter(|pos| {
+            let (name, p) = match pos {
+                HoverPosition::NearDataPoint {
+                    plot_name,
+                    position,
+                    ..
+                } => (*plot_name, position),
+                HoverPosition::Elsewhere { position } => ("", position),
+            };
+            let xy = format!(
+                "{}, {}",
+                crate::app::format::short(p.x),
+                crate::app::format::short(p.y)
+            );
+            Some(if name.is_empty() {
+                xy
+            } else {
+                format!("{name}\n{xy}")
+            })
+        });
+    if drag {
+        plot.legend(Legend::default().background_alpha(0.75))
+    } else {
+        plot
+    }
+}
+
+/// A tick label: plain for ordinary numbers, four significant digits otherwise.
+fn tick(v: f64) -> String {
+    if v != 0.0 && (v.abs() >= 1e5 || v.abs() < 1e-3) {
+        crate::app::format::short(v)
+    } else {
+        let t = format!("{v:.6}");
+        let t = t.trim_end_matches('0').trim_end_matches('.');
+        if t == "-0" {
+            "0".into()
+        } else {
+            t.replace('-', "−")
+        }
+    }
 }
 
 /// A plot over time, its axis and cursor linked with the other time plots.
 fn time_plot<'a>(id: &'static str, height: f32, drag: bool) -> Plot<'a> {
-    let plot = plot_base(id, height, drag)
+    plot_base(id, height, drag)
         .link_axis(time_axis_group(), Vec2b::new(true, false))
-        .link_cursor(time_axis_group(), Vec2b::new(true, false));
-    if drag {
-        plot.x_axis_label("t [s]")
-    } else {
-        plot
-    }
+        .link_cursor(time_axis_group(), Vec2b::new(true, false))
 }
 
 const SAMPLE: Color32 = Color32::from_rgb(40, 170, 60);
@@ -733,6 +772,109 @@ pub fn second_moment_plot_ui(ui: &mut egui::Ui, sim: &SimulationReport, pc: &mut
     pc.done(ui, "plot:second_moment", &r, true);
 }
 
+/// E‖e_p‖² with measurement noise: the Monte-Carlo estimate, the exact trajectory and its
+/// limit σ²κ (docs/math.md §11).
+pub fn noise_plot_ui(ui: &mut egui::Ui, sim: &SimulationReport, pc: &mut PlotCtx<'_>) {
+    let max = budget(ui);
+    let style = component_style(0);
+    let out = &mut *pc.sink;
+    let cursor = pc.cursor;
+    let mc = sim
+        .time
+        .iter()
+        .zip(&sim.observer.statistics.ms_e_p)
+        .map(|(t, v)| [*t, *v])
+        .collect::<Vec<_>>();
+    let exact = sim.exact_ms_e_p.as_ref().map(|e| {
+        sim.time
+            .iter()
+            .zip(e)
+            .map(|(t, v)| [*t, *v])
+            .collect::<Vec<_>>()
+    });
+    let r = time_plot("noise_plot", pc.height, pc.drag)
+        .y_axis_label("E‖e_p‖²")
+        .show(ui, |pu| {
+            cursor_line(pu, cursor);
+            pu.line(line(
+                "noise",
+                "E‖e_p‖² Monte-Carlo",
+                style.measured,
+                mc,
+                max,
+                out,
+            ));
+            if let Some(e) = exact {
+                pu.line(
+                    line(
+                        "noise",
+                        "E‖e_p‖² exact, with the noise",
+                        style.exact,
+                        e,
+                        max,
+                        out,
+                    )
+                    .width(2.0)
+                    .style(LineStyle::Dashed { length: 8.0 }),
+                );
+            }
+            if let Some(floor) = sim.stationary_ms_e_p {
+                pu.hline(
+                    egui_plot::HLine::new(
+                        format!("limit σ²κ = {}", crate::app::format::short(floor)),
+                        floor,
+                    )
+                    .color(BOUND),
+                );
+            }
+        });
+    pc.done(ui, "plot:noise", &r, true);
+}
+
+/// A design's exact mean-square rate against the true mean rate, per sampling process.
+pub fn robustness_plot_ui(
+    ui: &mut egui::Ui,
+    report: &sporadic_core::job::RobustnessReport,
+    pc: &mut PlotCtx<'_>,
+) {
+    let out = &mut *pc.sink;
+    let kinds = ["poisson", "periodic", "erlang", "uniform"];
+    let r = plot_base("robustness_plot", pc.height, pc.drag)
+        .y_axis_label("exact rate [1/s]")
+        .x_axis_formatter(|m, _| tick(10f64.powf(m.value)))
+        .show(ui, |pu| {
+            for (i, kind) in kinds.iter().enumerate() {
+                let color = component_style(i).measured;
+                let pts: Vec<[f64; 2]> = report
+                    .points
+                    .iter()
+                    .filter(|p| p.process == *kind)
+                    .filter_map(|p| Some([p.sampling_rate.log10(), p.ms_decay_rate?]))
+                    .collect();
+                out.add_colored("robustness", *kind, Some(color), || pts.clone());
+                pu.line(
+                    Line::new(*kind, PlotPoints::from(pts.clone()))
+                        .color(color)
+                        .width(2.0),
+                );
+                pu.points(
+                    Points::new(*kind, PlotPoints::from(pts))
+                        .color(color)
+                        .radius(2.5),
+                );
+            }
+            pu.hline(
+                egui_plot::HLine::new("mean-square stability limit", 0.0).color(Color32::GRAY),
+            );
+            pu.vline(
+                VLine::new("the design's λ", report.design_sampling_rate.log10())
+                    .color(SAMPLE)
+                    .style(LineStyle::Dashed { length: 6.0 }),
+            );
+        });
+    pc.done(ui, "plot:robustness", &r, false);
+}
+
 /// Inter-sample gaps, with the exponential density λ e^{−λx} the theory assumes.
 pub fn gaps_plot_ui(ui: &mut egui::Ui, sim: &SimulationReport, pc: &mut PlotCtx<'_>) {
     let g = &sim.gap_histogram;
@@ -809,7 +951,13 @@ pub fn curve_plot_ui(
         .iter()
         .filter_map(|p| Some([p.ms_decay_rate?, p.sampling_rate_min?]))
         .collect();
+    let optimized: Vec<[f64; 2]> = curve
+        .points
+        .iter()
+        .filter_map(|p| Some([p.decay_rate, p.sampling_rate_min_optimized?]))
+        .collect();
     let out = &mut *pc.sink;
+    out.add("curve", "exact-optimal λ", || optimized.clone());
     out.add("curve", "LMI minimum λ", || lmi.clone());
     out.add("curve", "bound for every design", || bound.clone());
     out.add("curve", "exact rate of each design", || exact.clone());
@@ -826,6 +974,16 @@ pub fn curve_plot_ui(
                     .color(style.measured)
                     .radius(2.5),
             );
+            if !optimized.is_empty() {
+                pu.line(
+                    Line::new(
+                        "exact-optimal λ(γ) (optimized observers)",
+                        PlotPoints::from(optimized),
+                    )
+                    .color(ZOH)
+                    .width(2.0),
+                );
+            }
             pu.line(
                 Line::new(
                     "λ ≥ γ + 2 max Re eig 𝔄 (every design)",

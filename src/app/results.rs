@@ -2,7 +2,7 @@
 //! it was computed on: a result whose revision is not the editor's current one is stale, and
 //! the panels mark it as such (a lookup, not a guess). Loading another scenario clears them.
 
-use sporadic_core::job::{CheckReport, JobOutput, VerifyReport};
+use sporadic_core::job::{CheckReport, JobOutput, OptimizeReport, RobustnessReport, VerifyReport};
 use sporadic_core::{
     CurveReport, MaxDecayReport, MinRateReport, SimulationReport, SynthesisReport,
 };
@@ -27,6 +27,8 @@ pub struct Results {
     pub curve: Option<Stamped<CurveReport>>,
     pub verify: Option<Stamped<VerifyReport>>,
     pub simulation: Option<Stamped<SimulationReport>>,
+    pub optimize: Option<Stamped<OptimizeReport>>,
+    pub robustness: Option<Stamped<RobustnessReport>>,
     /// How many answers have been stored (a lesson step reads only answers newer than its
     /// start).
     pub generation: u64,
@@ -57,6 +59,8 @@ impl Results {
             JobOutput::Curve(c) => self.curve = put(*c, stamp(label)),
             JobOutput::Verify(v) => self.verify = put(*v, stamp(label)),
             JobOutput::Simulation(s) => self.simulation = put(*s, stamp(label)),
+            JobOutput::Optimize(o) => self.optimize = put(*o, stamp(label)),
+            JobOutput::Robustness(r) => self.robustness = put(*r, stamp(label)),
         }
     }
 
@@ -78,6 +82,8 @@ impl Results {
             || r(self.curve.as_ref().map(|s| s.revision))
             || r(self.verify.as_ref().map(|s| s.revision))
             || r(self.simulation.as_ref().map(|s| s.revision))
+            || r(self.optimize.as_ref().map(|s| s.revision))
+            || r(self.robustness.as_ref().map(|s| s.revision))
     }
 
     pub fn is_empty(&self) -> bool {
@@ -88,5 +94,7 @@ impl Results {
             && self.curve.is_none()
             && self.verify.is_none()
             && self.simulation.is_none()
+            && self.optimize.is_none()
+            && self.robustness.is_none()
     }
 }

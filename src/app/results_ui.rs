@@ -17,7 +17,8 @@ use sporadic_core::scenario::Rows;
 use sporadic_core::synthesis::SynthesisReport;
 
 use super::commands::Command;
-use super::diagram_ui::{Block, Signals, diagram_ui};
+use super::diagram::{Block, Signals};
+use super::diagram_ui::diagram_ui;
 use super::editor::Editor;
 use super::format::{number_ui, short, short_opt};
 use super::glossary;
@@ -238,6 +239,49 @@ pub fn results_ui(ui: &mut egui::Ui, r: &Results, revision: u64, probe: &mut Lay
             });
         });
     }
+    if let Some(o) = &r.optimize {
+        section(
+            ui,
+            "Optimized observer (exact rate)",
+            o,
+            revision,
+            true,
+            optimize_ui,
+        );
+    }
+    if let Some(rb) = &r.robustness {
+        section(
+            ui,
+            "Robustness to λ and to the process",
+            rb,
+            revision,
+            false,
+            |ui, rb| {
+                for range in &rb.ranges {
+                    line(
+                        ui,
+                        match (range.stable_from, range.stable_to) {
+                            (Some(a), Some(b)) => format!(
+                                "{}: mean-square stable from λ = {} to {}{}",
+                                range.process,
+                                short(a),
+                                short(b),
+                                if range.interrupted {
+                                    " (with gaps)"
+                                } else {
+                                    ""
+                                }
+                            ),
+                            _ => format!("{}: not mean-square stable on the grid", range.process),
+                        },
+                    );
+                }
+                if let Some(p) = rb.points.iter().find(|p| p.process == "pareto") {
+                    line(ui, RichText::new(format!("pareto: {}", p.verdict)).small());
+                }
+            },
+        );
+    }
     if let Some(s) = &r.simulation {
         section(ui, "Monte-Carlo", s, revision, true, |ui, s| {
             line(
@@ -266,6 +310,28 @@ pub fn results_ui(ui: &mut egui::Ui, r: &Results, revision: u64, probe: &mut Lay
                 value(ui, "; longest inter-sample gap [s]", s.max_gap);
                 ui.label(format!("over {} gaps", s.gap_histogram.samples));
             });
+            if !matches!(
+                s.process,
+                sporadic_core::scenario::SamplingProcess::Poisson { .. }
+            ) {
+                let color = if s.under_process.process_mean_square_stable {
+                    GOOD
+                } else {
+                    BAD
+                };
+                line(
+                    ui,
+                    RichText::new(&s.under_process.process_verdict).color(color),
+                );
+            }
+            if let Some(st) = s.stationary_ms_e_p {
+                ui.horizontal_wrapped(|ui| {
+                    value(ui, "noise floor lim E‖e_p‖² (exact)", st);
+                    if let Some(k) = s.noise_gain {
+                        value(ui, "; noise gain κ = floor/σ²", k);
+                    }
+                });
+            }
             for n in &s.notes {
                 line(ui, RichText::new(n).italics());
             }
@@ -277,6 +343,78 @@ pub fn results_ui(ui: &mut egui::Ui, r: &Results, revision: u64, probe: &mut Lay
         "results",
         egui::Rect::from_min_max(start, egui::pos2(ui.max_rect().max.x, end.y)),
     );
+}
+
+fn optimize_ui(ui: &mut egui::Ui, o: &sporadic_core::job::OptimizeReport) {
+    line(
+        ui,
+        format!(
+            "at λ = {} under {} sampling, from the {} design",
+            short(o.sampling_rate),
+            o.process.name(),
+            o.start
+        ),
+    );
+    egui::Grid::new("optimize-table")
+        .striped(true)
+        .show(ui, |ui| {
+            for h in ["", "LMI design", "optimized", "bound (no design exceeds)"] {
+                ui.strong(h);
+            }
+            ui.end_row();
+            ui.label("exact mean-square rate of χ̃")
+                .on_hover_text(glossary::help("exact_rate"));
+            number_ui(ui, o.lmi_ms_decay_rate);
+            match o.ms_decay_rate {
+                Some(r) => {
+                    number_ui(ui, r);
+                }
+                None => {
+                    ui.label(RichText::new("deadbeat").color(GOOD));
+                }
+            }
+            ui.label(short_opt(o.necessary_decay_rate))
+                .on_hover_text(glossary::help("necessary_rate"));
+            ui.end_row();
+            if let Some(f) = o.full_loop_ms_decay_rate {
+                ui.label("full loop (optimized)");
+                ui.label("");
+                number_ui(ui, f);
+                ui.label("");
+                ui.end_row();
+            }
+        });
+    if let (Some(r), true) = (o.ms_decay_rate, o.lmi_ms_decay_rate > 0.0) {
+        line(
+            ui,
+            format!(
+                "the LMI design reaches {:.0} % of the optimized rate{}",
+                100.0 * o.lmi_ms_decay_rate / r,
+                o.necessary_decay_rate.map_or(String::new(), |b| format!(
+                    "; the optimum is {:.0} % of the bound",
+                    100.0 * r / b
+                ))
+            ),
+        );
+    }
+    line(
+        ui,
+        RichText::new(format!(
+            "{}: {} evaluations, stationarity {}, gain bound {}, {}; recomputed rate {}",
+            o.method,
+            o.evaluations,
+            short(o.stationarity),
+            short(o.gain_bound),
+            super::format::seconds(o.time),
+            short_opt(o.verified_ms_decay_rate)
+        ))
+        .small(),
+    );
+    matrix_ui(ui, "Q", &o.q);
+    matrix_ui(ui, "W", &o.w);
+    for n in &o.notes {
+        line(ui, RichText::new(n).italics());
+    }
 }
 
 fn verify_ui(ui: &mut egui::Ui, v: &VerifyReport) {
@@ -299,6 +437,20 @@ fn verify_ui(ui: &mut egui::Ui, v: &VerifyReport) {
             v.best_possible_ms_decay_rate,
         );
     });
+    if !matches!(
+        v.process,
+        sporadic_core::scenario::SamplingProcess::Poisson { .. }
+    ) {
+        let color = if v.under_process.process_mean_square_stable {
+            GOOD
+        } else {
+            BAD
+        };
+        line(
+            ui,
+            RichText::new(&v.under_process.process_verdict).color(color),
+        );
+    }
     for n in &v.notes {
         line(ui, RichText::new(n).italics());
     }
@@ -751,6 +903,25 @@ pub fn plots_page_ui(
             ui,
             "Press ▶ Run all (R) or Monte-Carlo (M) to see the paths, or turn on live mode.",
         );
+    }
+    if let Some(sim) = &results.simulation
+        && sim.report.exact_ms_e_p.is_some()
+    {
+        title(
+            ui,
+            "What measurement noise costs: E‖e_p‖² against t [s], Monte-Carlo and exact, and its limit",
+            "docs/math.md §11: with noise σ at each sample the second moment of e_p tends to σ² κ, exactly",
+        );
+        plots::noise_plot_ui(ui, &sim.report, pc);
+    }
+    if let Some(rb) = &results.robustness {
+        stale_note(ui, rb, revision);
+        title(
+            ui,
+            "Robustness: the design's exact mean-square rate against the true mean rate λ [1/s] (log), per sampling process",
+            "docs/math.md §13: a design made for one λ and Poisson sampling, evaluated exactly elsewhere; below 0 it is not mean-square stable",
+        );
+        plots::robustness_plot_ui(ui, &rb.report, pc);
     }
     if let Some(curve) = &results.curve {
         stale_note(ui, curve, revision);

@@ -19,6 +19,8 @@ pub struct Settings {
     pub curve_from: f64,
     pub curve_to: f64,
     pub curve_points: usize,
+    /// The curve also finds the exact-optimal λ per γ (slower).
+    pub curve_optimized: bool,
     pub tab: Tab,
     pub theme: Theme,
     /// The GUI zoom factor (1 = egui's default size).
@@ -35,6 +37,7 @@ impl Default for Settings {
             curve_from: 0.02,
             curve_to: 0.12,
             curve_points: 25,
+            curve_optimized: false,
             tab: Tab::Plots,
             theme: Theme::Light,
             zoom: 1.0,

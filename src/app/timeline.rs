@@ -5,7 +5,7 @@
 
 use sporadic_core::SimulationReport;
 
-use super::diagram_ui::Signals;
+use super::diagram::Signals;
 
 /// Seconds of wall time a played path takes, whatever its horizon.
 pub const PLAY_SECONDS: f64 = 15.0;

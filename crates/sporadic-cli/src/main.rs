@@ -65,6 +65,41 @@ enum Command {
         /// Worker threads (default: all cores). The answer does not depend on it.
         #[arg(long)]
         threads: Option<usize>,
+        /// Also the λ at which an observer optimized for the exact rate reaches each γ (an
+        /// upper estimate of the exact-optimal λ_min, docs/math.md §12).
+        #[arg(long)]
+        optimized: bool,
+    },
+    /// The best observer of this structure: maximize the exact mean-square rate over (Q, W)
+    /// at λ under a sampling process, from the LMI design (or the scenario's observer).
+    Optimize {
+        scenario: PathBuf,
+        #[arg(long, allow_negative_numbers = true)]
+        sampling_rate: Option<f64>,
+        /// The process to design for (default: the scenario's): poisson, periodic, uniform,
+        /// erlang, pareto (refused: no exponential rate exists).
+        #[arg(long, value_parser = ["poisson", "periodic", "uniform", "erlang", "pareto"])]
+        process: Option<String>,
+        /// Erlang k or Pareto α.
+        #[arg(long, allow_negative_numbers = true)]
+        shape: Option<f64>,
+        /// ‖(Q, W)‖_F at most this (default: 10 × the start's); needed under periodic
+        /// sampling, where deadbeat observers make the rate unbounded.
+        #[arg(long, allow_negative_numbers = true)]
+        gain_bound: Option<f64>,
+    },
+    /// A fixed design's exact rate as the true mean sampling rate varies (log grid), for every
+    /// process kind at the same mean.
+    Robustness {
+        scenario: PathBuf,
+        #[arg(long, allow_negative_numbers = true)]
+        rate_from: f64,
+        #[arg(long, allow_negative_numbers = true)]
+        rate_to: f64,
+        #[arg(long)]
+        points: usize,
+        #[arg(long, default_value = "json", value_parser = ["json", "csv"])]
+        format: String,
     },
     /// Exact verification of the scenario's observer (Q, W).
     Verify { scenario: PathBuf },
@@ -138,6 +173,10 @@ const FLAG_FIELDS: &[(&str, &str)] = &[
     ("--seed", "simulation.seed"),
     ("--shape", "simulation.process.shape"),
     ("--displayed-paths", "simulation.displayed_paths"),
+    ("--gain-bound", "gain_bound"),
+    ("--rate-from", "rate_from"),
+    ("--rate-to", "rate_to"),
+    ("--points", "points"),
 ];
 
 /// The flags of a command that were given.
@@ -165,6 +204,21 @@ fn given_flags(command: &Command) -> Vec<&'static str> {
             add(true, "--decay-to");
             add(true, "--points");
             add(threads.is_some(), "--threads");
+        }
+        Command::Optimize {
+            sampling_rate,
+            shape,
+            gain_bound,
+            ..
+        } => {
+            add(sampling_rate.is_some(), "--sampling-rate");
+            add(shape.is_some(), "--shape");
+            add(gain_bound.is_some(), "--gain-bound");
+        }
+        Command::Robustness { .. } => {
+            add(true, "--rate-from");
+            add(true, "--rate-to");
+            add(true, "--points");
         }
         Command::Simulate {
             paths,
@@ -261,12 +315,40 @@ fn job_of(command: Command) -> Result<Job, Failure> {
             decay_to,
             points,
             threads,
+            optimized,
         } => Job::Curve {
             scenario: load(&scenario)?,
             decay_from,
             decay_to,
             points,
             threads,
+            optimized,
+        },
+        Command::Optimize {
+            scenario,
+            sampling_rate,
+            process,
+            shape,
+            gain_bound,
+        } => Job::Optimize {
+            scenario: load(&scenario)?,
+            sampling_rate,
+            // clap has restricted it to the documented values.
+            process: process.as_deref().and_then(sporadic_core::job::parse_kind),
+            shape,
+            gain_bound,
+        },
+        Command::Robustness {
+            scenario,
+            rate_from,
+            rate_to,
+            points,
+            ..
+        } => Job::Robustness {
+            scenario: load(&scenario)?,
+            rate_from,
+            rate_to,
+            points,
         },
         Command::Verify { scenario } => Job::Verify {
             scenario: load(&scenario)?,
@@ -323,6 +405,8 @@ fn answer(job: &Job, output: JobOutput) -> Result<Value, Failure> {
         JobOutput::Curve(r) => (serde_json::to_value(r), true),
         JobOutput::Verify(r) => (serde_json::to_value(r), false),
         JobOutput::Simulation(r) => (serde_json::to_value(r), false),
+        JobOutput::Optimize(r) => (serde_json::to_value(r), false),
+        JobOutput::Robustness(r) => (serde_json::to_value(r), false),
     };
     let report = report.map_err(|e| Failure::Internal(format!("serializing the answer: {e}")))?;
     let mut out = Map::new();
@@ -349,7 +433,7 @@ enum Answer {
 }
 
 fn execute(cli: Cli) -> Result<Answer, Failure> {
-    let csv = matches!(&cli.command, Command::Simulate { format, .. } if format == "csv");
+    let csv = matches!(&cli.command, Command::Simulate { format, .. } | Command::Robustness { format, .. } if format == "csv");
     let given = given_flags(&cli.command);
     let job = job_of(cli.command)?;
     let cancel = CancelToken::new();
@@ -357,8 +441,10 @@ fn execute(cli: Cli) -> Result<Answer, Failure> {
         eprintln!("[{:3.0}%] {}", p.fraction * 100.0, p.message);
     };
     let output = run(&job, &cancel, &mut progress).map_err(|e| name_flag(e, &given))?;
-    if let (true, JobOutput::Simulation(r)) = (csv, &output) {
-        return Ok(Answer::Text(r.to_csv()));
+    match (csv, &output) {
+        (true, JobOutput::Simulation(r)) => return Ok(Answer::Text(r.to_csv())),
+        (true, JobOutput::Robustness(r)) => return Ok(Answer::Text(r.to_csv())),
+        _ => {}
     }
     answer(&job, output).map(Answer::Json)
 }

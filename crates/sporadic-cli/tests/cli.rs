@@ -370,3 +370,163 @@ fn an_unstable_given_stabilizer_is_a_result_with_exit_0() {
         "{out}"
     );
 }
+
+#[test]
+fn optimize_reports_the_lmi_start_the_optimized_rate_and_the_bound() {
+    let (code, v, err) = run(&["optimize", &preset("example1")]);
+    assert_eq!(code, 0, "{err}");
+    let lmi = v["lmi_ms_decay_rate"].as_f64().expect("lmi rate");
+    let opt = v["ms_decay_rate"].as_f64().expect("optimized rate");
+    let bound = v["necessary_decay_rate"].as_f64().expect("bound");
+    assert!(lmi <= opt && opt <= bound, "{lmi} {opt} {bound}");
+    assert_eq!(v["verified_ms_decay_rate"].as_f64(), Some(opt));
+    for key in [
+        "Q",
+        "W",
+        "evaluations",
+        "time",
+        "full_loop_ms_decay_rate",
+        "process",
+    ] {
+        assert!(!v[key].is_null(), "{key}");
+    }
+    // Under periodic sampling, with a gain bound.
+    let (code, v, err) = run(&[
+        "optimize",
+        &preset("example1"),
+        "--process",
+        "periodic",
+        "--gain-bound",
+        "2000",
+    ]);
+    assert_eq!(code, 0, "{err}");
+    assert_eq!(v["gain_bound"].as_f64(), Some(2000.0));
+    assert!(v["ms_decay_rate"].as_f64().is_some() || v["deadbeat"] == true);
+    // Pareto has no rate to optimize; a bad bound names its flag.
+    let (code, _, err) = run(&[
+        "optimize",
+        &preset("example1"),
+        "--process",
+        "pareto",
+        "--shape",
+        "2.5",
+    ]);
+    assert_eq!(code, 2, "{err}");
+    assert!(err.contains("simulation.process"), "{err}");
+    let (code, _, err) = run(&["optimize", &preset("example1"), "--gain-bound", "-1"]);
+    assert_eq!(code, 2, "{err}");
+    assert!(err.contains("gain_bound (--gain-bound)"), "{err}");
+}
+
+#[test]
+fn robustness_gives_a_rate_per_rate_and_process_and_a_csv() {
+    let (code, v, err) = run(&[
+        "robustness",
+        &preset("example1"),
+        "--rate-from",
+        "0.5",
+        "--rate-to",
+        "8",
+        "--points",
+        "5",
+    ]);
+    assert_eq!(code, 0, "{err}");
+    let points = v["points"].as_array().expect("points");
+    assert_eq!(points.len(), 5 * 5, "five rates × five processes");
+    assert!(points.iter().all(|p| p["mean_square_stable"].is_boolean()));
+    let pareto = points
+        .iter()
+        .find(|p| p["process"] == "pareto")
+        .expect("pareto");
+    assert!(pareto["ms_decay_rate"].is_null() && pareto["verdict"].is_string());
+    assert_eq!(v["ranges"].as_array().map(Vec::len), Some(5));
+    let out = cli()
+        .args([
+            "robustness",
+            &preset("example1"),
+            "--rate-from",
+            "0.5",
+            "--rate-to",
+            "8",
+            "--points",
+            "3",
+            "--format",
+            "csv",
+        ])
+        .output()
+        .expect("runs");
+    let csv = String::from_utf8_lossy(&out.stdout);
+    assert!(csv.starts_with("sampling_rate,process,ms_decay_rate,mean_square_stable\n"));
+    assert_eq!(csv.lines().count(), 1 + 15);
+    let (code, _, err) = run(&[
+        "robustness",
+        &preset("example1"),
+        "--rate-from",
+        "5",
+        "--rate-to",
+        "1",
+        "--points",
+        "3",
+    ]);
+    assert_eq!(code, 2);
+    assert!(err.contains("rate_to (--rate-to)"), "{err}");
+}
+
+#[test]
+fn verify_and_simulate_add_the_process_keys_equal_to_the_poisson_ones() {
+    let (code, v, err) = run(&["verify", &preset("example1-published")]);
+    assert_eq!(code, 0, "{err}");
+    assert_eq!(
+        v["process_ms_decay_rate"].as_f64(),
+        v["ms_decay_rate"].as_f64()
+    );
+    assert_eq!(
+        v["process_mean_decay_rate"].as_f64(),
+        v["mean_decay_rate"].as_f64()
+    );
+    assert!(v["process"].is_object() && v["process_verdict"].is_string());
+    let (code, v, err) = run(&[
+        "simulate",
+        &preset("example1-published"),
+        "--paths",
+        "20",
+        "--horizon",
+        "2",
+        "--process",
+        "pareto",
+        "--shape",
+        "2.5",
+    ]);
+    assert_eq!(code, 0, "{err}");
+    assert!(v["process_ms_decay_rate"].is_null(), "no rate under Pareto");
+    assert_eq!(v["process_mean_square_stable"], false);
+    assert!(
+        v["process_verdict"]
+            .as_str()
+            .is_some_and(|s| s.starts_with("diverges"))
+    );
+}
+
+#[test]
+fn curve_optimized_adds_an_exact_optimal_rate_between_the_bound_and_the_lmi() {
+    let (code, v, err) = run(&[
+        "curve",
+        &preset("example1"),
+        "--decay-from",
+        "0.05",
+        "--decay-to",
+        "0.1",
+        "--points",
+        "2",
+        "--optimized",
+    ]);
+    assert_eq!(code, 0, "{err}");
+    for p in v["points"].as_array().expect("points") {
+        let lmi = p["sampling_rate_min"].as_f64().expect("lmi");
+        let opt = p["sampling_rate_min_optimized"]
+            .as_f64()
+            .expect("optimized");
+        let bound = p["necessary_sampling_rate"].as_f64().expect("bound");
+        assert!(bound <= opt && opt <= lmi, "{bound} {opt} {lmi}");
+    }
+}

@@ -52,6 +52,7 @@ pub mod limits;
 pub mod linalg;
 pub mod lmi;
 pub mod moments;
+pub mod optimize;
 pub mod parallel;
 pub mod progress;
 pub mod rates;

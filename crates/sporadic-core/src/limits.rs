@@ -45,6 +45,12 @@ pub const MAX_STORED_VALUES: usize = 20_000_000;
 pub const MAX_DISPLAYED_PATHS: usize = 16;
 /// Displayed paths when the request does not say (at most the number of paths).
 pub const DEFAULT_DISPLAYED_PATHS: usize = 5;
+/// Operations an optimization (`optimize`, each point of `curve --optimized`) or a
+/// robustness study may take, by the cost model of `job/optimize.rs` (10 D³ per rate
+/// evaluation, D = (n+p)(n+p+1)/2): calibrated to about 15 s on this 2-core machine.
+pub const MAX_OPTIMIZE_WORK: f64 = 3e10;
+/// Most rates of a robustness study (each at five processes).
+pub const MAX_ROBUSTNESS_POINTS: usize = 200;
 /// Most points of a λ(γ) curve.
 pub const MAX_CURVE_POINTS: usize = 400;
 /// Largest Erlang shape k.

@@ -143,6 +143,17 @@ pub fn tilted_radius(
     sym_n: &DMatrix<f64>,
     r: f64,
 ) -> Result<Option<f64>> {
+    Ok(tilted_radius_or_bound(process, sym_m, sym_n, r)?.map(|(rho, _)| rho))
+}
+
+/// [`tilted_radius`], and whether the number is ρ itself (true) or only an upper bound of a
+/// ρ far below 1 (false: then its logarithm is no use for interpolation).
+fn tilted_radius_or_bound(
+    process: &SamplingProcess,
+    sym_m: &DMatrix<f64>,
+    sym_n: &DMatrix<f64>,
+    r: f64,
+) -> Result<Option<(f64, bool)>> {
     let dim = sym_m.nrows();
     let c = sym_m + DMatrix::<f64>::identity(dim, dim) * r;
     let expectation = match interval_expectation(process, &c) {
@@ -159,9 +170,9 @@ pub fn tilted_radius(
     }
     // Entries this small bound ρ ≤ ‖K‖_∞ far below 1 (and underflow the iteration).
     if k.amax() < 1e-100 {
-        return Ok(Some(k.amax() * k.nrows() as f64));
+        return Ok(Some((k.amax() * k.nrows() as f64, false)));
     }
-    Ok(Some(spectral_radius(&k)?))
+    Ok(Some((spectral_radius(&k)?, true)))
 }
 
 /// The right end r_𝒟 of the domain where K_r is finite (exclusive), given sa(M).
@@ -231,14 +242,51 @@ pub fn renewal_ms_rate_by_root(
             return Ok(None);
         }
     }
+    // ln ρ(K_r) is convex and increasing (7b.4 (c)): regula falsi with the Illinois
+    // modification on it converges in about a dozen evaluations; bisection guards the
+    // ends of the domain, where ρ is not finite, and wherever only a bound of ρ is known.
+    // `log_rho` is (ρ < 1, ln ρ when ρ itself is known).
+    let log_rho = |r: f64| -> Result<(bool, Option<f64>)> {
+        Ok(match tilted_radius_or_bound(process, &sym_m, &sym_n, r)? {
+            Some((rho, exact)) => (
+                rho < 1.0,
+                (exact && rho > 0.0 && rho.is_finite()).then(|| rho.ln()),
+            ),
+            None => (false, None),
+        })
+    };
+    let mut f_lo = log_rho(lo)?.1;
+    let mut f_hi = log_rho(hi)?.1;
+    let mut side = 0i8;
     for _ in 0..200 {
-        let mid = 0.5 * (lo + hi);
-        if (hi - lo) <= 1e-13 * (1.0 + mid.abs()) {
+        if (hi - lo) <= 1e-13 * (1.0 + lo.abs().max(hi.abs())) {
             break;
         }
-        match tilted_radius(process, &sym_m, &sym_n, mid)? {
-            Some(rho) if rho < 1.0 => lo = mid,
-            _ => hi = mid,
+        let mid = match (f_lo, f_hi) {
+            (Some(fl), Some(fh)) if fh > 0.0 && fl < 0.0 => {
+                let x = (lo * fh - hi * fl) / (fh - fl);
+                if x > lo && x < hi { x } else { 0.5 * (lo + hi) }
+            }
+            _ => 0.5 * (lo + hi),
+        };
+        match log_rho(mid)? {
+            (_, Some(0.0)) => return Ok(Some((mid, false))),
+            (true, f) => {
+                lo = mid;
+                f_lo = f;
+                if side == -1 {
+                    f_hi = f_hi.map(|x| x / 2.0);
+                }
+                side = -1;
+            }
+            (false, f) => {
+                hi = mid;
+                f_hi = f;
+                if side == 1 {
+                    f_lo = f_lo.map(|x| x / 2.0);
+                }
+                side = 1;
+            }
         }
     }
     Ok(Some((0.5 * (lo + hi), false)))

@@ -661,6 +661,10 @@ pub struct CurvePoint {
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub stopped: Option<String>,
     pub solves: usize,
+    /// `curve --optimized`: a λ at which an observer optimized for the exact rate reaches γ
+    /// (between the bound and the LMI's λ_min; docs/math.md §12).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub sampling_rate_min_optimized: Option<f64>,
 }
 
 /// The CLI's `curve` answer.
@@ -739,6 +743,7 @@ pub fn curve(
                     repaired_from: None,
                     stopped: r.stopped.clone(),
                     solves,
+                    sampling_rate_min_optimized: None,
                 },
                 unknowns,
                 margin: if feasible { r.design.margin } else { margin },

@@ -358,7 +358,7 @@ fn run_case(t: &mut Tally, seed: u64, searches: bool) -> String {
         with_observer.observer = Some(sporadic_core::scenario::ObserverSpec { q, w });
     }
     if with_observer.observer.is_some() {
-        judge(
+        let verified = judge(
             t,
             seed,
             "verify",
@@ -366,6 +366,22 @@ fn run_case(t: &mut Tally, seed: u64, searches: bool) -> String {
                 scenario: with_observer.clone(),
             }),
         );
+        // The process keys equal the Poisson ones under Poisson sampling.
+        if let Some(JobOutput::Verify(v)) = &verified
+            && matches!(
+                v.process,
+                sporadic_core::scenario::SamplingProcess::Poisson { .. }
+            )
+            && v.under_process.process_ms_decay_rate != Some(v.ms_decay_rate)
+        {
+            t.findings.push(format!(
+                "seed {seed}: verify: process_ms_decay_rate {:?} ≠ ms_decay_rate {}",
+                v.under_process.process_ms_decay_rate, v.ms_decay_rate
+            ));
+        }
+        if searches && g.chance(0.15) {
+            beyond(t, seed, &with_observer, &mut g);
+        }
         let sim = |threads| Job::Simulate {
             scenario: with_observer.clone(),
             overrides: SimulationOverrides {
@@ -386,6 +402,71 @@ fn run_case(t: &mut Tally, seed: u64, searches: bool) -> String {
         }
     }
     text
+}
+
+/// optimize and robustness: the optimizer is never worse than its start nor above the bound,
+/// and its answer's rate recomputes to itself; robustness answers for every rate and process.
+fn beyond(t: &mut Tally, seed: u64, scenario: &Scenario, g: &mut Gen) {
+    let process = [
+        None,
+        Some(sporadic_core::scenario::ProcessKind::Periodic),
+        Some(sporadic_core::scenario::ProcessKind::Erlang),
+    ][g.below(3)];
+    let shape = (process == Some(sporadic_core::scenario::ProcessKind::Erlang)).then_some(2.0);
+    if let Some(JobOutput::Optimize(o)) = judge(
+        t,
+        seed,
+        "optimize",
+        job_output(&Job::Optimize {
+            scenario: scenario.clone(),
+            sampling_rate: None,
+            process,
+            shape,
+            gain_bound: None,
+        }),
+    ) && let Some(r) = o.ms_decay_rate
+    {
+        if r < o.lmi_ms_decay_rate - 1e-9 * (1.0 + r.abs()) {
+            t.findings.push(format!(
+                "seed {seed}: optimize: {r} below its start {}",
+                o.lmi_ms_decay_rate
+            ));
+        }
+        if o.necessary_decay_rate
+            .is_some_and(|b| r > b + 1e-8 * (1.0 + b.abs()))
+        {
+            t.findings.push(format!(
+                "seed {seed}: optimize: {r} above the bound {:?}",
+                o.necessary_decay_rate
+            ));
+        }
+        if o.verified_ms_decay_rate
+            .is_none_or(|v| (v - r).abs() > 1e-8 * (1.0 + r.abs()))
+        {
+            t.findings.push(format!(
+                "seed {seed}: optimize: {r} recomputes to {:?}",
+                o.verified_ms_decay_rate
+            ));
+        }
+    }
+    let points = 1 + g.below(4);
+    if let Some(JobOutput::Robustness(r)) = judge(
+        t,
+        seed,
+        "robustness",
+        job_output(&Job::Robustness {
+            scenario: scenario.clone(),
+            rate_from: g.log_range(0.05, 5.0),
+            rate_to: g.log_range(5.0, 100.0),
+            points,
+        }),
+    ) && r.points.len() != 5 * points
+    {
+        t.findings.push(format!(
+            "seed {seed}: robustness: {} points for {points} rates",
+            r.points.len()
+        ));
+    }
 }
 
 /// min-rate and max-decay: their claims against each other and against synth.

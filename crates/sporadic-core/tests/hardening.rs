@@ -196,6 +196,7 @@ fn overrides_are_validated_before_the_design_and_a_limit_is_refused_not_clamped(
         decay_to: 0.1,
         points: 2,
         threads: Some(0),
+        optimized: false,
     })
     .expect_err("refused");
     assert_eq!(field_of(&e), "threads");

@@ -263,6 +263,7 @@ fn a_cancelled_job_stops_with_cancelled() {
         decay_to: 0.12,
         points: 25,
         threads: Some(2),
+        optimized: false,
     };
     assert_eq!(
         run(&job, &cancel, &mut |_| {}).unwrap_err(),

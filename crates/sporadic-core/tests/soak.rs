@@ -114,6 +114,7 @@ fn every_command_at_the_documented_limits() {
                     decay_to: 0.3,
                     points,
                     threads: None,
+                    optimized: false,
                 },
             );
         }
@@ -210,6 +211,7 @@ fn every_command_at_the_documented_limits() {
             decay_to: 0.3,
             points: 400,
             threads: None,
+            optimized: false,
         },
     );
 }

@@ -8,6 +8,7 @@
 
 mod check;
 mod cost;
+mod optimize;
 mod search;
 mod simulate;
 mod synthesize;
@@ -16,8 +17,9 @@ mod verify;
 use serde::{Deserialize, Serialize};
 
 pub use check::{CheckReport, DimensionsReport};
+pub use optimize::{OptimizeReport, RobustnessPoint, RobustnessReport, StabilityRange, parse_kind};
 pub use simulate::{FrontEndReport, SimulationReport};
-pub use verify::VerifyReport;
+pub use verify::{ProcessAnswer, VerifyReport};
 
 use crate::assumptions::check_assumptions;
 use crate::cancel::CancelToken;
@@ -58,6 +60,31 @@ pub enum Job {
         points: usize,
         #[serde(default)]
         threads: Option<usize>,
+        /// Also the λ at which an observer optimized for the exact rate reaches each γ.
+        #[serde(default)]
+        optimized: bool,
+    },
+    /// The best observer of the structure at λ under the scenario's (or the given) sampling
+    /// process, from the LMI design (docs/math.md §12).
+    Optimize {
+        scenario: Scenario,
+        #[serde(default)]
+        sampling_rate: Option<f64>,
+        #[serde(default)]
+        process: Option<crate::scenario::ProcessKind>,
+        #[serde(default)]
+        shape: Option<f64>,
+        /// ‖(Q, W)‖_F at most this (default: 10 × the start's).
+        #[serde(default)]
+        gain_bound: Option<f64>,
+    },
+    /// A fixed design's exact rate on a log grid of true mean rates, for every process kind
+    /// (docs/math.md §13).
+    Robustness {
+        scenario: Scenario,
+        rate_from: f64,
+        rate_to: f64,
+        points: usize,
     },
     /// Exact verification of the scenario's `observer`.
     Verify { scenario: Scenario },
@@ -78,7 +105,9 @@ impl Job {
             | Job::MinRate { scenario, .. }
             | Job::Curve { scenario, .. }
             | Job::Verify { scenario }
-            | Job::Simulate { scenario, .. } => scenario,
+            | Job::Simulate { scenario, .. }
+            | Job::Optimize { scenario, .. }
+            | Job::Robustness { scenario, .. } => scenario,
         }
     }
 
@@ -92,6 +121,8 @@ impl Job {
             Job::Curve { .. } => "curve",
             Job::Verify { .. } => "verify",
             Job::Simulate { .. } => "simulate",
+            Job::Optimize { .. } => "optimize",
+            Job::Robustness { .. } => "robustness",
         }
     }
 
@@ -119,7 +150,23 @@ impl Job {
                 simulation: overrides.clone(),
                 ..Default::default()
             },
-            Job::Check { .. } | Job::Curve { .. } | Job::Verify { .. } => Overrides::default(),
+            Job::Optimize {
+                sampling_rate,
+                process,
+                shape,
+                ..
+            } => Overrides {
+                sampling_rate: *sampling_rate,
+                simulation: SimulationOverrides {
+                    process: *process,
+                    shape: *shape,
+                    ..Default::default()
+                },
+                ..Default::default()
+            },
+            Job::Check { .. } | Job::Curve { .. } | Job::Verify { .. } | Job::Robustness { .. } => {
+                Overrides::default()
+            }
         }
     }
 
@@ -140,6 +187,8 @@ pub enum JobOutput {
     Curve(Box<CurveReport>),
     Verify(Box<VerifyReport>),
     Simulation(Box<SimulationReport>),
+    Optimize(Box<OptimizeReport>),
+    Robustness(Box<RobustnessReport>),
 }
 
 /// The end of a job: its output or the error that stopped it (serde-able both ways).
@@ -213,6 +262,7 @@ fn dispatch(job: &Job, cancel: &CancelToken, progress: &mut dyn FnMut(Progress))
             decay_to,
             points,
             threads,
+            optimized,
             ..
         } => {
             let request = search::CurveRequest {
@@ -221,10 +271,26 @@ fn dispatch(job: &Job, cancel: &CancelToken, progress: &mut dyn FnMut(Progress))
                 points: *points,
                 threads: *threads,
             };
-            Ok(JobOutput::Curve(Box::new(search::curve(
-                &model, &request, cancel, progress,
-            )?)))
+            let mut report = search::curve(&model, &request, cancel, progress)?;
+            if *optimized {
+                optimize::optimize_curve(&model, &mut report, cancel, progress)?;
+            }
+            Ok(JobOutput::Curve(Box::new(report)))
         }
+        Job::Optimize { gain_bound, .. } => Ok(JobOutput::Optimize(Box::new(optimize::optimize(
+            &model,
+            *gain_bound,
+            cancel,
+            progress,
+        )?))),
+        Job::Robustness {
+            rate_from,
+            rate_to,
+            points,
+            ..
+        } => Ok(JobOutput::Robustness(Box::new(optimize::robustness(
+            &model, *rate_from, *rate_to, *points, cancel, progress,
+        )?))),
         Job::Verify { .. } => Ok(JobOutput::Verify(Box::new(verify::verify(&model)?))),
         Job::Simulate { overrides, .. } => Ok(JobOutput::Simulation(Box::new(simulate::simulate(
             &model,

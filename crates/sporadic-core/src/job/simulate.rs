@@ -2,11 +2,12 @@
 //! synthesized and certified at its (λ, γ)), optionally the zero-order-hold baseline on the
 //! very same sampling sequences, with the exact moments beside the estimates.
 
-use nalgebra::DVector;
+use nalgebra::{DMatrix, DVector};
 use serde::{Deserialize, Serialize};
 
 use crate::cancel::CancelToken;
 use crate::closed_loop::{ClosedLoop, FrontEnd, closed_loop};
+use crate::design::Design;
 use crate::engine::statistics::{
     GapHistogram, PathStatistics, first_non_finite, first_non_finite_row, gap_histogram, statistics,
 };
@@ -14,9 +15,9 @@ use crate::engine::{DisplayedPath, EngineRequest, run_engine};
 use crate::error::{CoreError, Result};
 use crate::moments::{exact_mean_e_p, exact_rates, exact_second_moments};
 use crate::progress::Progress;
-use crate::rates::SamplingRate;
-use crate::sampling::{SamplingProcess, draw_events};
-use crate::scenario::{Model, Rows, rows_of};
+use crate::rates::{DecayRate, SamplingRate};
+use crate::sampling::{PathEvents, SamplingProcess, draw_events};
+use crate::scenario::{Model, Plant, Rows, SimulationSettings, rows_of};
 use crate::synthesis::synthesize_observer;
 
 /// Statistics of one front end (the observer, or the zero-order-hold baseline).
@@ -267,31 +268,7 @@ pub(super) fn simulate(
     };
     let rate = model.sampling_rate;
     let p = model.dims.outputs;
-    // The observer: given, or synthesized (and certified) at the scenario's (λ, γ).
-    let (q, w, source, certificate) = match &model.observer {
-        Some((q, w)) => (q.clone(), w.clone(), "given", None),
-        None => {
-            let gamma = model.decay_rate.ok_or_else(|| {
-                CoreError::invalid(
-                    "synthesis.decay_rate",
-                    "simulate needs an observer: give observer {Q, W}, or γ to synthesize one",
-                )
-            })?;
-            progress(Progress::new(0.0, "synthesizing the observer"));
-            let (r, observer) = synthesize_observer(&design, rate, gamma, model.margin)?;
-            let Some((q, w)) = observer else {
-                return Err(CoreError::Design(format!(
-                    "LMI (23) is infeasible at λ = {rate}, γ = {gamma}: no observer to simulate"
-                )));
-            };
-            let cond = r
-                .certificate
-                .as_ref()
-                .and_then(|c| c.condition_number)
-                .map(|c| (c, gamma));
-            (q, w, "synthesized", cond)
-        }
-    };
+    let (q, w, source, certificate) = observer_for(model, &design, progress)?;
     let plant = run
         .true_plant
         .clone()
@@ -360,9 +337,10 @@ pub(super) fn simulate(
     } else {
         (None, None)
     };
-    // E‖e_p‖² exactly, with the noise, where the full state's moment is affordable.
+    // E‖e_p‖² exactly, with the noise, where the full state's moment is affordable (with
+    // no noise, ms_x_tilde_exact already says how the loop converges).
     let noise = match (&moment_plan, &cl.chi_tilde, &cl.x_alpha_tilde) {
-        (Some(plan), Some(tchi), Some(talpha)) if plan.full_state => {
+        (Some(plan), Some(tchi), Some(talpha)) if plan.full_state && run.noise > 0.0 => {
             let n_ext = design.n;
             let mut x0 = nalgebra::DVector::zeros(2 * n_ext + p);
             x0.rows_mut(0, n_ext).copy_from(&(talpha * &s0));
@@ -397,27 +375,9 @@ pub(super) fn simulate(
         diverged_at: None,
     };
     let baseline = if run.baseline {
-        let zoh = closed_loop(&design, None, &plant, FrontEnd::ZeroOrderHold)?;
-        let z0 = zoh.initial_state(&run.x_p0, &run.w0);
-        let req = EngineRequest {
-            closed_loop: &zoh,
-            initial_state: z0.clone(),
-            horizon: run.horizon,
-            step: run.step,
-            steps: run.steps,
-            paths: run.paths,
-            events: &events,
-            displayed: run.displayed,
-            squared_norms: Vec::new(),
-        };
-        let out = run_engine(&req, threads, cancel, progress, "zero-order hold")?;
-        Some(FrontEndReport {
-            front_end: "zero-order hold".into(),
-            statistics: statistics(&out.e_p),
-            exact_mean_e_p: exact_mean_if_poisson(&zoh, rate, theory, &z0, run.step, run.steps)?,
-            displayed: out.displayed,
-            diverged_at: None,
-        })
+        Some(zoh_baseline(
+            &design, &plant, model, &events, threads, cancel, progress,
+        )?)
     } else {
         None
     };
@@ -457,43 +417,18 @@ pub(super) fn simulate(
         b.truncate(end, &full);
     }
     let gaps = gap_histogram(&events, 40);
-    let mut notes = vec![
-        "The Monte-Carlo second moment E‖χ̃‖² is dominated by rare long inter-sample gaps and converges slowly in the number of paths; the exact value is the one to trust.".to_string(),
-    ];
-    if !theory {
-        notes.push(format!("Sampling process {} is outside the theory (Poisson): the LMI certificate and the exact moments do not apply; exact_* outputs are null.", run.process.name()));
-    }
-    if mismatch {
-        notes.push("The simulated plant differs from the design model (simulation.true_plant): the exact mean still holds, the second moments of χ̃ and x̃ are not exact.".to_string());
-    }
-    if run.noise > 0.0 {
-        notes.push(format!("Measurement noise of standard deviation {} on each sampled y_p: it does not change the mean; it adds a floor to the second moments (ms_chi_tilde_exact and ms_x_tilde_exact are the noiseless ones; exact_ms_e_p and stationary_ms_e_p include the noise).", run.noise));
-    }
     let error_flow = crate::moments::error_flow(&design, &q, &w);
-    if crate::renewal::fourth_moment_grows(&error_flow, &run.process)? {
-        notes.push(format!("The fourth moment of χ̃ grows under {} sampling here (e.g. λ ≤ 4 max Re eig M for Poisson, docs/math.md 7b.10): the Monte-Carlo E‖χ̃‖² then has a relative error that grows exponentially with t, whatever the number of paths.", run.process.name()));
-    }
-    notes.extend(moment_note);
-    if let Some(t) = observer.diverged_at {
-        notes.push(format!("The closed loop diverged: at t = {t} s a number stopped being finite, so time and every array end just before it (diverged_at, last_finite_time)."));
-    }
-    if let Some(t) = baseline.as_ref().and_then(|b| b.diverged_at) {
-        notes.push(format!(
-            "The zero-order-hold baseline diverged at t = {t} s: its arrays end just before it."
-        ));
-    }
-    if run.paths == 1 {
-        notes.push(
-            "One path: the standard error of the mean is undefined and omitted (stderr_e_p)."
-                .to_string(),
-        );
-    }
-    if gaps.mean_gap.is_none() {
-        notes.push(
-            "No path has a sample within the horizon: the mean gap is undefined and omitted."
-                .to_string(),
-        );
-    }
+    let notes = simulation_notes(
+        run,
+        &NoteFacts {
+            mismatch,
+            fourth_moment_grows: crate::renewal::fourth_moment_grows(&error_flow, &run.process)?,
+            moment_note,
+            diverged_at: observer.diverged_at,
+            baseline_diverged_at: baseline.as_ref().and_then(|b| b.diverged_at),
+            no_sample: gaps.mean_gap.is_none(),
+        },
+    );
     Ok(SimulationReport {
         time,
         observer,
@@ -527,4 +462,131 @@ pub(super) fn simulate(
         stationary_ms_e_p,
         under_process: super::verify::ProcessAnswer::of(&design, &q, &w, run.process)?,
     })
+}
+
+/// The observer to simulate: given, or synthesized (and certified) at the scenario's (λ, γ),
+/// with the certificate's cond(P) and γ for the bound [eq:27a].
+#[allow(clippy::type_complexity)]
+fn observer_for(
+    model: &Model,
+    design: &Design,
+    progress: &mut dyn FnMut(Progress),
+) -> Result<(
+    DMatrix<f64>,
+    DMatrix<f64>,
+    &'static str,
+    Option<(f64, DecayRate)>,
+)> {
+    let rate = model.sampling_rate;
+    Ok(match &model.observer {
+        Some((q, w)) => (q.clone(), w.clone(), "given", None),
+        None => {
+            let gamma = model.decay_rate.ok_or_else(|| {
+                CoreError::invalid(
+                    "synthesis.decay_rate",
+                    "simulate needs an observer: give observer {Q, W}, or γ to synthesize one",
+                )
+            })?;
+            progress(Progress::new(0.0, "synthesizing the observer"));
+            let (r, observer) = synthesize_observer(design, rate, gamma, model.margin)?;
+            let Some((q, w)) = observer else {
+                return Err(CoreError::Design(format!(
+                    "LMI (23) is infeasible at λ = {rate}, γ = {gamma}: no observer to simulate"
+                )));
+            };
+            let cond = r
+                .certificate
+                .as_ref()
+                .and_then(|c| c.condition_number)
+                .map(|c| (c, gamma));
+            (q, w, "synthesized", cond)
+        }
+    })
+}
+
+/// The zero-order-hold baseline on the same sample instants (no observer: e_p held).
+fn zoh_baseline(
+    design: &Design,
+    plant: &Plant,
+    model: &Model,
+    events: &[PathEvents],
+    threads: usize,
+    cancel: &CancelToken,
+    progress: &mut dyn FnMut(Progress),
+) -> Result<FrontEndReport> {
+    let run = &model.simulation;
+    let rate = model.sampling_rate;
+    let theory = run.process.is_theory();
+    let zoh = closed_loop(design, None, plant, FrontEnd::ZeroOrderHold)?;
+    let z0 = zoh.initial_state(&run.x_p0, &run.w0);
+    let req = EngineRequest {
+        closed_loop: &zoh,
+        initial_state: z0.clone(),
+        horizon: run.horizon,
+        step: run.step,
+        steps: run.steps,
+        paths: run.paths,
+        events,
+        displayed: run.displayed,
+        squared_norms: Vec::new(),
+    };
+    let out = run_engine(&req, threads, cancel, progress, "zero-order hold")?;
+    Ok(FrontEndReport {
+        front_end: "zero-order hold".into(),
+        statistics: statistics(&out.e_p),
+        exact_mean_e_p: exact_mean_if_poisson(&zoh, rate, theory, &z0, run.step, run.steps)?,
+        displayed: out.displayed,
+        diverged_at: None,
+    })
+}
+
+/// What the notes of a simulation depend on besides the settings.
+struct NoteFacts {
+    mismatch: bool,
+    fourth_moment_grows: bool,
+    moment_note: Option<String>,
+    diverged_at: Option<f64>,
+    baseline_diverged_at: Option<f64>,
+    no_sample: bool,
+}
+
+/// The notes of a simulation report: what to trust and what was left out.
+fn simulation_notes(run: &SimulationSettings, facts: &NoteFacts) -> Vec<String> {
+    let mut notes = vec![
+        "The Monte-Carlo second moment E‖χ̃‖² is dominated by rare long inter-sample gaps and converges slowly in the number of paths; the exact value is the one to trust.".to_string(),
+    ];
+    if !run.process.is_theory() {
+        notes.push(format!("Sampling process {} is outside the theory (Poisson): the LMI certificate and the exact moments do not apply; exact_* outputs are null.", run.process.name()));
+    }
+    if facts.mismatch {
+        notes.push("The simulated plant differs from the design model (simulation.true_plant): the exact mean still holds, the second moments of χ̃ and x̃ are not exact.".to_string());
+    }
+    if run.noise > 0.0 {
+        notes.push(format!("Measurement noise of standard deviation {} on each sampled y_p: it does not change the mean; it adds a floor to the second moments (ms_chi_tilde_exact and ms_x_tilde_exact are the noiseless ones; exact_ms_e_p and stationary_ms_e_p include the noise).", run.noise));
+    }
+    if facts.fourth_moment_grows {
+        notes.push(format!("The fourth moment of χ̃ grows under {} sampling here (e.g. λ ≤ 4 max Re eig M for Poisson, docs/math.md 7b.10): the Monte-Carlo E‖χ̃‖² then has a relative error that grows exponentially with t, whatever the number of paths.", run.process.name()));
+    }
+    notes.extend(facts.moment_note.clone());
+    if let Some(t) = facts.diverged_at {
+        notes.push(format!("The closed loop diverged: at t = {t} s a number stopped being finite, so time and every array end just before it (diverged_at, last_finite_time)."));
+    }
+    if let Some(t) = facts.baseline_diverged_at {
+        notes.push(format!(
+            "The zero-order-hold baseline diverged at t = {t} s: its arrays end just before it."
+        ));
+    }
+    if run.paths == 1 {
+        notes.push(
+            "One path: the standard error of the mean is undefined and omitted (stderr_e_p)."
+                .to_string(),
+        );
+    }
+    if facts.no_sample {
+        notes.push(
+            "No path has a sample within the horizon: the mean gap is undefined and omitted."
+                .to_string(),
+        );
+    }
+    notes
 }

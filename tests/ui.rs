@@ -125,6 +125,14 @@ fn a_first_visit_shows_example1_already_run_and_a_welcome_card_once() {
         .apply(&egui::Context::default(), Command::ShowWelcome(true));
     again.run_steps(3);
     assert!(again.query_by_label("Welcome").is_some());
+    // Esc closes the card (what a lecturer tries first), and leaves the results alone.
+    again.key_press(egui::Key::Escape);
+    again.run_steps(3);
+    assert!(
+        again.query_by_label("Welcome").is_none(),
+        "Esc closes the card"
+    );
+    assert!(again.state().results().simulation.is_some());
 }
 
 #[test]

@@ -896,8 +896,16 @@ impl SporadicApp {
             } else if i.consume_shortcut(&shortcuts::UNDO) {
                 commands.push(Command::Undo);
             }
+            // Esc closes the card in front first (the welcome card, the shortcuts list),
+            // and cancels the running job only when nothing covers the window.
             if i.consume_shortcut(&shortcuts::CANCEL) {
-                commands.push(Command::Cancel);
+                if self.session.welcome_open {
+                    commands.push(Command::ShowWelcome(false));
+                } else if self.session.shortcuts_open {
+                    commands.push(Command::ShowShortcuts(false));
+                } else {
+                    commands.push(Command::Cancel);
+                }
             }
             if i.consume_shortcut(&shortcuts::RUN_ALL) {
                 commands.push(Command::RunAll);

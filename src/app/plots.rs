@@ -839,7 +839,18 @@ pub fn robustness_plot_ui(
 ) {
     let out = &mut *pc.sink;
     let kinds = ["poisson", "periodic", "erlang", "uniform"];
-    let r = plot_base("robustness_plot", pc.height, pc.drag)
+    let base = plot_base("robustness_plot", pc.height, pc.drag);
+    // The rates meet near the top right (fast sampling): the legend goes where they are not.
+    let base = if pc.drag {
+        base.legend(
+            Legend::default()
+                .background_alpha(0.75)
+                .position(egui_plot::Corner::RightBottom),
+        )
+    } else {
+        base
+    };
+    let r = base
         .y_axis_label("exact rate [1/s]")
         .x_axis_formatter(|m, _| tick(10f64.powf(m.value)))
         .show(ui, |pu| {
@@ -961,53 +972,62 @@ pub fn curve_plot_ui(
     out.add("curve", "LMI minimum λ", || lmi.clone());
     out.add("curve", "bound for every design", || bound.clone());
     out.add("curve", "exact rate of each design", || exact.clone());
-    let r = plot_base("curve_plot", pc.height + 40.0, pc.drag)
-        .y_axis_label("λ [1/s]")
-        .show(ui, |pu| {
-            pu.line(
-                Line::new("LMI minimum λ(γ)", PlotPoints::from(lmi.clone()))
-                    .color(style.measured)
-                    .width(2.0),
-            );
-            pu.points(
-                Points::new("LMI points", PlotPoints::from(lmi))
-                    .color(style.measured)
-                    .radius(2.5),
-            );
-            if !optimized.is_empty() {
-                pu.line(
-                    Line::new(
-                        "exact-optimal λ(γ) (optimized observers)",
-                        PlotPoints::from(optimized),
-                    )
-                    .color(ZOH)
-                    .width(2.0),
-                );
-            }
+    let base = plot_base("curve_plot", pc.height + 40.0, pc.drag);
+    // λ_min grows with γ: the top left is where the curves are not.
+    let base = if pc.drag {
+        base.legend(
+            Legend::default()
+                .background_alpha(0.75)
+                .position(egui_plot::Corner::LeftTop),
+        )
+    } else {
+        base
+    };
+    let r = base.y_axis_label("λ [1/s]").show(ui, |pu| {
+        pu.line(
+            Line::new("LMI minimum λ(γ)", PlotPoints::from(lmi.clone()))
+                .color(style.measured)
+                .width(2.0),
+        );
+        pu.points(
+            Points::new("LMI points", PlotPoints::from(lmi))
+                .color(style.measured)
+                .radius(2.5),
+        );
+        if !optimized.is_empty() {
             pu.line(
                 Line::new(
-                    "λ ≥ γ + 2 max Re eig 𝔄 (every design)",
-                    PlotPoints::from(bound),
+                    "exact-optimal λ(γ) (optimized observers)",
+                    PlotPoints::from(optimized),
                 )
-                .color(BOUND)
-                .style(LineStyle::Dashed { length: 8.0 }),
+                .color(ZOH)
+                .width(2.0),
             );
-            pu.points(
-                Points::new("exact rate of each curve design", PlotPoints::from(exact))
-                    .color(style.exact)
-                    .shape(MarkerShape::Diamond)
-                    .radius(3.5),
-            );
-            pu.points(
-                Points::new(
-                    "current (γ, λ)",
-                    PlotPoints::from(vec![[current.0, current.1]]),
-                )
-                .color(SAMPLE)
-                .shape(MarkerShape::Cross)
-                .radius(7.0),
-            );
-        });
+        }
+        pu.line(
+            Line::new(
+                "λ ≥ γ + 2 max Re eig 𝔄 (every design)",
+                PlotPoints::from(bound),
+            )
+            .color(BOUND)
+            .style(LineStyle::Dashed { length: 8.0 }),
+        );
+        pu.points(
+            Points::new("exact rate of each curve design", PlotPoints::from(exact))
+                .color(style.exact)
+                .shape(MarkerShape::Diamond)
+                .radius(3.5),
+        );
+        pu.points(
+            Points::new(
+                "current (γ, λ)",
+                PlotPoints::from(vec![[current.0, current.1]]),
+            )
+            .color(SAMPLE)
+            .shape(MarkerShape::Cross)
+            .radius(7.0),
+        );
+    });
     pc.done(ui, "plot:curve", &r, false);
 }
 

@@ -17,10 +17,12 @@ pub fn status_ui(
 ) {
     ui.horizontal_wrapped(|ui| {
         if let Some(r) = jobs.running() {
+            // The label beside the bar, not in it: a long label would run under the spinner.
+            ui.label(&r.ticket.label).on_hover_text(&r.message);
             ui.add(
                 egui::ProgressBar::new(r.progress)
-                    .desired_width(200.0)
-                    .text(r.ticket.label.clone())
+                    .desired_width(120.0)
+                    .show_percentage()
                     .animate(true),
             )
             .on_hover_text(&r.message);

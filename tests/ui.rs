@@ -757,6 +757,11 @@ fn every_character_the_app_shows_has_a_glyph() {
             }
         }
     }
+    // The mathematics window shows docs/math.md whole (and the tour docs/lessons.md).
+    for doc in ["docs/math.md", "docs/lessons.md"] {
+        let text = std::fs::read_to_string(root.join(doc)).expect("utf-8");
+        chars.extend(text.chars().filter(|c| *c as u32 > 127));
+    }
     assert!(
         chars.len() > 40,
         "the scan found the app's symbols: {}",

@@ -153,7 +153,7 @@ impl SporadicApp {
     /// on, it runs it at once (check, design, Monte-Carlo) so no plot is empty on arrival;
     /// the welcome card shows until dismissed once.
     pub fn start(ctx: &egui::Context, runner: Runner, startup: Startup) -> Self {
-        install_symbol_fonts(ctx);
+        install_fonts(ctx);
         let mut problem = None;
         let (scenario, settings) = match startup.stored {
             Stored::Restored(s, settings) => (*s, settings),
@@ -1096,35 +1096,67 @@ fn plot_height(ui: &egui::Ui, mode: Mode) -> f32 {
     }
 }
 
-/// Adds the bundled symbol fonts (subsets of DejaVu, scripts/make_symbol_fonts.py). The sans
-/// subset goes first: a combining mark is drawn from its base letter's font, so χ̃ keeps its
-/// tilde only when χ and U+0303 come from the same font (egui's default font has χ but no
-/// combining tilde, and the tilde was dropped). The subset holds no ASCII, so Latin text
-/// keeps egui's font.
-fn install_symbol_fonts(ctx: &egui::Context) {
-    use egui::epaint::text::{FontInsert, FontPriority, InsertFontFamily};
-    let fonts: [(&str, &'static [u8], FontPriority); 2] = [
+/// The app's fonts, the same on every target (scripts/make_symbol_fonts.py makes them):
+/// egui's Ubuntu Light and Hack cut to what the app can show (the web build does without
+/// egui's `default_fonts`, 0.67 MB of every download), and two subsets of DejaVu for the
+/// symbols. The DejaVu sans subset goes first: a combining mark is drawn from its base
+/// letter's font, so χ̃ keeps its tilde only when χ and U+0303 come from the same font
+/// (Ubuntu has χ but no combining tilde, and the tilde was dropped). It holds no ASCII, so
+/// Latin text keeps Ubuntu.
+fn install_fonts(ctx: &egui::Context) {
+    use std::sync::Arc;
+    let mut fonts = egui::FontDefinitions::empty();
+    let data: [(&str, &'static [u8]); 4] = [
+        (
+            "Ubuntu-Light",
+            include_bytes!("../../assets/fonts/text-sans.ttf"),
+        ),
+        ("Hack", include_bytes!("../../assets/fonts/text-mono.ttf")),
         (
             "sporadic-symbols-sans",
             include_bytes!("../../assets/fonts/symbols-sans.ttf"),
-            FontPriority::Highest,
         ),
         (
             "sporadic-symbols-math",
             include_bytes!("../../assets/fonts/symbols-math.ttf"),
-            FontPriority::Lowest,
         ),
     ];
-    for (name, bytes, priority) in fonts {
-        ctx.add_font(FontInsert {
-            name: name.into(),
-            data: egui::FontData::from_static(bytes),
-            families: [egui::FontFamily::Proportional, egui::FontFamily::Monospace]
-                .into_iter()
-                .map(|family| InsertFontFamily { family, priority })
-                .collect(),
-        });
+    for (name, bytes) in data {
+        fonts
+            .font_data
+            .insert(name.into(), Arc::new(egui::FontData::from_static(bytes)));
     }
+    // egui's own icons (a few kB), scaled as egui does.
+    fonts.font_data.insert(
+        "egui-icons".into(),
+        Arc::new(
+            egui::FontData::from_static(epaint_default_fonts::EGUI_ICONS).tweak(egui::FontTweak {
+                scale: 0.90,
+                ..Default::default()
+            }),
+        ),
+    );
+    let family = |names: &[&str]| names.iter().map(|n| (*n).to_string()).collect::<Vec<_>>();
+    fonts.families.insert(
+        egui::FontFamily::Proportional,
+        family(&[
+            "sporadic-symbols-sans",
+            "Ubuntu-Light",
+            "egui-icons",
+            "sporadic-symbols-math",
+        ]),
+    );
+    fonts.families.insert(
+        egui::FontFamily::Monospace,
+        family(&[
+            "sporadic-symbols-sans",
+            "Hack",
+            "Ubuntu-Light",
+            "egui-icons",
+            "sporadic-symbols-math",
+        ]),
+    );
+    ctx.set_fonts(fonts);
 }
 
 impl eframe::App for SporadicApp {

@@ -183,27 +183,22 @@ pub fn diagram_ui(
             painter.rect_stroke(b, 4.0, stroke, StrokeKind::Inside);
         }
         let dark = if flashing { Color32::BLACK } else { text };
-        painter.text(
-            b.center() - vec2(0.0, b.height() * 0.28),
-            Align2::CENTER_CENTER,
-            block.name(),
-            big.clone(),
-            dark,
-        );
-        painter.text(
-            b.center(),
-            Align2::CENTER_CENTER,
-            block.equation(),
-            small.clone(),
-            dark,
-        );
-        painter.text(
-            b.center() + vec2(0.0, b.height() * 0.28),
-            Align2::CENTER_CENTER,
-            reading,
-            small.clone(),
-            dark,
-        );
+        let room = b.width() - 6.0;
+        let lines = [
+            (-0.28, block.name().to_string(), &big),
+            (0.0, block.equation().to_string(), &small),
+            (0.28, reading, &small),
+        ];
+        for (dy, line, font) in lines {
+            fitted_text(
+                &painter,
+                b.center() + vec2(0.0, b.height() * dy),
+                line,
+                font,
+                dark,
+                room,
+            );
+        }
     }
     painter.text(
         sum + vec2(0.0, r + 9.0),
@@ -213,4 +208,30 @@ pub fn diagram_ui(
         text,
     );
     rect
+}
+
+/// Centred text that stays inside its box: a smaller font when it is too wide (on a phone
+/// the equations are wider than the blocks), down to 70 %, else not at all; the hover text
+/// has it in full.
+fn fitted_text(
+    painter: &egui::Painter,
+    center: Pos2,
+    text: String,
+    font: &FontId,
+    color: Color32,
+    room: f32,
+) {
+    let mut font = font.clone();
+    let full = font.size;
+    let mut galley = painter.layout_no_wrap(text.clone(), font.clone(), color);
+    while galley.size().x > room && font.size > 0.7 * full {
+        font.size = (font.size * 0.9).max(0.7 * full);
+        galley = painter.layout_no_wrap(text.clone(), font.clone(), color);
+    }
+    // Still too wide (a phone in portrait): left out rather than drawn over the box's edge.
+    if galley.size().x > room {
+        return;
+    }
+    let pos = center - galley.size() / 2.0;
+    painter.galley(pos, galley, color);
 }

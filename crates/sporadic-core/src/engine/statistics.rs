@@ -34,6 +34,7 @@ pub struct Quantiles {
 }
 
 /// Quantile of sorted data by linear interpolation (Hyndman–Fan type 7).
+#[cfg(test)]
 fn quantile(sorted: &[f64], q: f64) -> f64 {
     if sorted.is_empty() {
         return f64::NAN;
@@ -42,6 +43,48 @@ fn quantile(sorted: &[f64], q: f64) -> f64 {
     let lo = pos.floor() as usize;
     let hi = (lo + 1).min(sorted.len() - 1);
     sorted[lo] + (pos - lo as f64) * (sorted[hi] - sorted[lo])
+}
+
+/// The type-7 quantiles at `qs` (ascending) by selection instead of sorting: O(n) each,
+/// and the same numbers as [`quantile`] of the sorted data, bit for bit (the order
+/// statistics of a total order are unique). Reorders `values`.
+fn quantiles_by_selection<const K: usize>(values: &mut [f64], qs: [f64; K]) -> [f64; K] {
+    let n = values.len();
+    let mut out = [f64::NAN; K];
+    if n == 0 {
+        return out;
+    }
+    // Everything left of `start` is ≤ everything from `start` on (selection keeps that).
+    let mut start = 0;
+    for (o, q) in out.iter_mut().zip(qs) {
+        let pos = q * (n - 1) as f64;
+        let lo = pos.floor() as usize;
+        let hi = (lo + 1).min(n - 1);
+        let at_lo = if lo >= start {
+            let (_, x, _) = values[start..].select_nth_unstable_by(lo - start, f64::total_cmp);
+            *x
+        } else {
+            values[lo]
+        };
+        start = start.max(lo);
+        // The next order statistic is the least of what lies right of lo.
+        let at_hi = if hi == lo {
+            at_lo
+        } else {
+            let (k, x) = values[lo + 1..]
+                .iter()
+                .enumerate()
+                .min_by(|a, b| a.1.total_cmp(b.1))
+                .map(|(k, x)| (k, *x))
+                .unwrap_or((0, at_lo));
+            // Bring it to lo + 1 so the order holds for the next quantile.
+            values.swap(lo + 1, lo + 1 + k);
+            start = start.max(lo + 1);
+            x
+        };
+        *o = at_lo + (pos - lo as f64) * (at_hi - at_lo);
+    }
+    out
 }
 
 impl PathStatistics {
@@ -130,10 +173,10 @@ pub fn statistics(e_p: &EpSamples) -> PathStatistics {
             };
             m_row.push(m);
             s_row.push((var / n).sqrt());
-            values.sort_by(f64::total_cmp);
-            a.push(quantile(&values, 0.05));
-            b.push(quantile(&values, 0.50));
-            c.push(quantile(&values, 0.95));
+            let [q05, q50, q95] = quantiles_by_selection(&mut values, [0.05, 0.50, 0.95]);
+            a.push(q05);
+            b.push(q50);
+            c.push(q95);
         }
         let m2 = squares.iter().sum::<f64>() / n;
         let var2 = if paths > 1 {
@@ -208,5 +251,52 @@ pub fn gap_histogram(events: &[PathEvents], bins: usize) -> GapHistogram {
         mean_gap,
         max_gap,
         samples: gaps.len(),
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// A small deterministic generator (xorshift): values with ties, ±0, ±∞ and NaN.
+    fn data(seed: u64, n: usize) -> Vec<f64> {
+        let mut x = seed.wrapping_mul(0x9E37_79B9_7F4A_7C15) | 1;
+        (0..n)
+            .map(|_| {
+                x ^= x << 13;
+                x ^= x >> 7;
+                x ^= x << 17;
+                match x % 16 {
+                    0 => f64::INFINITY,
+                    1 => f64::NEG_INFINITY,
+                    2 => f64::NAN,
+                    3 => -0.0,
+                    4 => 0.0,
+                    5..=8 => (x % 5) as f64, // ties
+                    _ => (x >> 11) as f64 / (1u64 << 53) as f64 - 0.5,
+                }
+            })
+            .collect()
+    }
+
+    #[test]
+    fn quantiles_by_selection_equal_those_of_the_sorted_data_bit_for_bit() {
+        let qs = [0.0, 0.05, 0.05, 0.5, 0.95, 1.0];
+        for seed in 0..300 {
+            for n in [1, 2, 3, 7, 20, 21, 64, 199] {
+                let mut sorted = data(seed, n);
+                let mut shuffled = sorted.clone();
+                sorted.sort_by(f64::total_cmp);
+                let got = quantiles_by_selection(&mut shuffled, qs);
+                for (q, g) in qs.iter().zip(got) {
+                    let want = quantile(&sorted, *q);
+                    assert_eq!(
+                        g.to_bits(),
+                        want.to_bits(),
+                        "seed {seed}, n {n}, q {q}: {g} vs {want}"
+                    );
+                }
+            }
+        }
     }
 }

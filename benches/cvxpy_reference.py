@@ -57,6 +57,10 @@ def lmi_value(*args):
     return np.block(lmi_blocks(*args))
 
 
+# Clarabel's own solve time of each feasibility SDP (without CVXPY's compilation).
+SOLVER_TIMES = []
+
+
 def feasibility(Aext, H2, lam, gamma):
     n, p = Aext.shape[0], H2.shape[0]
     P1 = cp.Variable((n, n), symmetric=True)
@@ -70,6 +74,7 @@ def feasibility(Aext, H2, lam, gamma):
         prob.solve(solver=cp.CLARABEL)
     except cp.SolverError:
         return False
+    SOLVER_TIMES.append(prob.solver_stats.solve_time)
     if P1.value is None or prob.status not in ("optimal", "optimal_inaccurate"):
         return False
     M = lmi_value(Aext, H2, P1.value, P2.value, Qb.value, Rb.value, gamma, lam)
@@ -166,6 +171,7 @@ def main():
     for _ in range(reps):
         ok = feasibility(Aext, H2, lam, 0.1)
     t_one = (time.perf_counter() - t0) / reps
+    one_solver = sorted(SOLVER_TIMES[-reps:])[reps // 2]
     t0 = time.perf_counter()
     gmax = max_decay(Aext, H2, lam)
     t_gmax = time.perf_counter() - t0
@@ -177,6 +183,7 @@ def main():
         "scenario": path,
         "one_solve_s": t_one,
         "one_solve_feasible": ok,
+        "one_solve_solver_s": one_solver,
         "decay_rate_max": gmax,
         "max_decay_s": t_gmax,
         "curve_25_points_s": t_curve,

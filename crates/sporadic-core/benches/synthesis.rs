@@ -3,6 +3,7 @@
 //!     cargo bench -p sporadic-core --bench synthesis
 //!
 //! `lmi_solve` is one SDP of LMI (23) (clarabel + the eigenvalue check of its point);
+//! `slow/lmi_solve_two_output` the same for the `two-output` preset (n = 18, p = 2);
 //! `synthesize` adds assembling the LMI and the exact verification; `max_decay` is γ_max at
 //! λ = 2; `curve_25` is the 25-point λ(γ) curve for γ in [0.02, 0.12] on 1 and 2 threads.
 //! benches/cvxpy_reference.py times the same work with CVXPY + Clarabel for the ratio.
@@ -18,6 +19,7 @@ use sporadic_core::synthesis::{DecayGrid, curve, max_decay, synthesize};
 use sporadic_core::{DecayRate, SamplingRate};
 
 const EXAMPLE1: &str = include_str!("../../../assets/presets/example1.json");
+const TWO_OUTPUT: &str = include_str!("../../../assets/presets/two-output.json");
 
 fn benches(c: &mut Criterion) {
     let (_, model) = Scenario::from_json(EXAMPLE1).expect("preset");
@@ -37,6 +39,21 @@ fn benches(c: &mut Criterion) {
             black_box(synthesize(&d, SamplingRate(2.0), DecayRate(0.1), margin).expect("synth"))
         })
     });
+    // The n = 18, p = 2 LMI at the preset's (λ, γ) = (6, 0.05).
+    let (_, two) = Scenario::from_json(TWO_OUTPUT).expect("preset");
+    let d2 = design(&two).expect("design");
+    let lmi2 = ObserverLmi::new(&d2);
+    let mut group = c.benchmark_group("slow");
+    group.sample_size(20);
+    group.bench_function("lmi_solve_two_output", |b| {
+        b.iter(|| {
+            black_box(
+                lmi2.solve(SamplingRate(6.0), DecayRate(0.05), two.margin)
+                    .expect("solve"),
+            )
+        })
+    });
+    group.finish();
     let mut group = c.benchmark_group("slow");
     group.sample_size(10);
     group.bench_function("max_decay_lambda_2", |b| {

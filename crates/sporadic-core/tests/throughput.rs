@@ -127,3 +127,88 @@ fn sdp_solve_time_report() {
     #[cfg(not(target_arch = "wasm32"))]
     println!("{msg}");
 }
+
+/// Prints a timing line natively and under node.
+fn report(msg: &str) {
+    #[cfg(target_arch = "wasm32")]
+    wasm_bindgen_test::console_log!("{msg}");
+    #[cfg(not(target_arch = "wasm32"))]
+    println!("{msg}");
+}
+
+/// Best of `n` runs of `f`, seconds.
+fn best_of(n: usize, mut f: impl FnMut()) -> f64 {
+    let mut best = f64::INFINITY;
+    for _ in 0..n {
+        let t = Instant::now();
+        f();
+        best = best.min(t.elapsed().as_secs_f64());
+    }
+    best
+}
+
+#[test]
+#[ignore = "a timing report, run on demand in release"]
+fn beyond_the_paper_timing_report() {
+    use sporadic_core::job::{Job, run};
+    use sporadic_core::renewal::process_rates;
+    use sporadic_core::synthesis::synthesize_observer;
+    let json = include_str!("../../../assets/presets/example1.json");
+    let (scenario, model) = Scenario::from_json(json).expect("preset");
+    let design = prepare(&model).expect("design");
+    let (_, observer) =
+        synthesize_observer(&design, SamplingRate(2.0), DecayRate(0.1), model.margin).expect("lmi");
+    let (q, w) = observer.expect("feasible at (2, 0.1)");
+    let target = if cfg!(target_arch = "wasm32") {
+        "wasm32"
+    } else {
+        "native"
+    };
+    for process in [
+        SamplingProcess::Poisson { rate: 2.0 },
+        SamplingProcess::Periodic { rate: 2.0 },
+        SamplingProcess::Erlang {
+            rate: 2.0,
+            shape: 3,
+        },
+        SamplingProcess::Uniform { rate: 2.0 },
+    ] {
+        let t = best_of(5, || {
+            process_rates(&design, &q, &w, &process).expect("rates");
+        });
+        report(&format!(
+            "{target}: one exact rate evaluation, Example 1, {}: {:.3} ms (best of 5)",
+            process.name(),
+            t * 1e3
+        ));
+    }
+    let cancel = CancelToken::new();
+    let optimize = Job::Optimize {
+        scenario: scenario.clone(),
+        sampling_rate: None,
+        process: None,
+        shape: None,
+        gain_bound: None,
+    };
+    let t = best_of(3, || {
+        run(&optimize, &cancel, &mut |_| {}).expect("optimizes");
+    });
+    report(&format!(
+        "{target}: one optimization, Example 1, Poisson λ = 2: {:.3} s (best of 3)",
+        t
+    ));
+    let curve = Job::Curve {
+        scenario,
+        decay_from: 0.02,
+        decay_to: 0.12,
+        points: 25,
+        threads: Some(1),
+        optimized: true,
+    };
+    let t = best_of(1, || {
+        run(&curve, &cancel, &mut |_| {}).expect("curve");
+    });
+    report(&format!(
+        "{target}: 25-point λ(γ) curve with the exact-optimal λ, Example 1, 1 thread: {t:.2} s"
+    ));
+}

@@ -20,7 +20,9 @@ fn main() {
         let id = match &m {
             FromWorker::Progress { id, .. }
             | FromWorker::Done { id, .. }
-            | FromWorker::Export { id, .. } => Some(*id),
+            | FromWorker::Export { id, .. }
+            | FromWorker::CurvePart { id, .. }
+            | FromWorker::PartProgress { id, .. } => Some(*id),
             FromWorker::Error { id, .. } => *id,
             FromWorker::Ready => None,
         };
@@ -62,6 +64,28 @@ fn main() {
                     &mut send,
                 ),
                 Ok(ToWorker::ExportSimulation { id }) => send(state.borrow().export(id)),
+                Ok(ToWorker::CurvePart {
+                    id,
+                    part,
+                    job,
+                    indices,
+                }) => state.borrow_mut().serve_curve_part(
+                    id,
+                    part,
+                    &job,
+                    &indices,
+                    &sporadic_core::CancelToken::new(),
+                    &mut send,
+                ),
+                Ok(ToWorker::CurveAssemble { id, job, searches }) => {
+                    state.borrow_mut().serve_curve_assemble(
+                        id,
+                        &job,
+                        searches,
+                        &sporadic_core::CancelToken::new(),
+                        &mut send,
+                    )
+                }
                 Err(e) => send(FromWorker::Error {
                     id: None,
                     message: format!("unreadable request: {e}"),

@@ -8,7 +8,7 @@
 
 use serde::{Deserialize, Serialize};
 use sporadic_core::job::{Job, JobOutput, Outcome};
-use sporadic_core::{Progress, SimulationReport};
+use sporadic_core::{CoreError, CurvePointSearch, Progress, SimulationReport};
 
 use super::RunnerEvent;
 
@@ -38,6 +38,19 @@ pub enum ToWorker {
     ExportSimulation {
         id: u64,
     },
+    /// A pool worker's share of a curve job: the searches of some grid points.
+    CurvePart {
+        id: u64,
+        part: usize,
+        job: Box<Job>,
+        indices: Vec<usize>,
+    },
+    /// The curve job's answer from every point's search (sent to one worker of the pool).
+    CurveAssemble {
+        id: u64,
+        job: Box<Job>,
+        searches: Vec<CurvePointSearch>,
+    },
 }
 
 #[derive(Clone, Debug, Serialize, Deserialize)]
@@ -57,6 +70,18 @@ pub enum FromWorker {
     Export {
         id: u64,
         csv: Result<String, String>,
+    },
+    /// A share of a curve: its points' searches, or why there are none.
+    CurvePart {
+        id: u64,
+        part: usize,
+        searches: Result<Vec<CurvePointSearch>, CoreError>,
+    },
+    /// The progress of a share of a curve.
+    PartProgress {
+        id: u64,
+        part: usize,
+        progress: Progress,
     },
     /// A message the worker could not read, or a job that could not finish.
     Error {
@@ -110,6 +135,66 @@ impl WorkerState {
         }
     }
 
+    /// A share of a curve ([`ToWorker::CurvePart`]); panics become errors like any job's.
+    pub fn serve_curve_part(
+        &mut self,
+        id: u64,
+        part: usize,
+        job: &Job,
+        indices: &[usize],
+        cancel: &sporadic_core::CancelToken,
+        send: &mut dyn FnMut(FromWorker),
+    ) {
+        let outcome = {
+            let mut progress = |p: Progress| {
+                send(FromWorker::PartProgress {
+                    id,
+                    part,
+                    progress: p,
+                })
+            };
+            std::panic::catch_unwind(std::panic::AssertUnwindSafe(|| {
+                sporadic_core::job::curve_points(job, indices, cancel, &mut progress)
+            }))
+        };
+        match outcome {
+            Ok(searches) => send(FromWorker::CurvePart { id, part, searches }),
+            Err(_) => send(FromWorker::Error {
+                id: Some(id),
+                message: "the computation panicked (a bug: please report it with the scenario)"
+                    .into(),
+            }),
+        }
+    }
+
+    /// The curve from every share ([`ToWorker::CurveAssemble`]), answered as `Done`.
+    pub fn serve_curve_assemble(
+        &mut self,
+        id: u64,
+        job: &Job,
+        searches: Vec<CurvePointSearch>,
+        cancel: &sporadic_core::CancelToken,
+        send: &mut dyn FnMut(FromWorker),
+    ) {
+        let outcome = {
+            let mut progress = |p: Progress| send(FromWorker::Progress { id, progress: p });
+            std::panic::catch_unwind(std::panic::AssertUnwindSafe(|| {
+                sporadic_core::job::assemble_curve(job, searches, cancel, &mut progress)
+            }))
+        };
+        match outcome {
+            Ok(outcome) => send(FromWorker::Done {
+                id,
+                outcome: Box::new(outcome),
+            }),
+            Err(_) => send(FromWorker::Error {
+                id: Some(id),
+                message: "the computation panicked (a bug: please report it with the scenario)"
+                    .into(),
+            }),
+        }
+    }
+
     /// The answer to [`ToWorker::ExportSimulation`].
     pub fn export(&self, id: u64) -> FromWorker {
         FromWorker::Export {
@@ -144,6 +229,8 @@ pub fn event_of(message: FromWorker) -> Option<RunnerEvent> {
             id: id.unwrap_or(0),
             message,
         },
+        // The pool's own messages: the web back end gathers them (`web.rs`).
+        FromWorker::CurvePart { .. } | FromWorker::PartProgress { .. } => return None,
     })
 }
 
@@ -204,6 +291,63 @@ mod tests {
             })
             .expect("encodes");
             let _: ToWorker = decode(&request).expect("decodes");
+        }
+    }
+
+    /// A curve shared between workers (any partition, through the worker encoding) is the
+    /// same answer, byte for byte, as the curve run by one worker.
+    #[test]
+    fn a_curve_shared_by_a_pool_is_byte_identical_to_one_worker() {
+        let (scenario, _) = Scenario::from_json(include_str!("../../assets/presets/example1.json"))
+            .expect("preset");
+        let job = Job::Curve {
+            scenario,
+            decay_from: 0.02,
+            decay_to: 0.12,
+            points: 7,
+            threads: Some(1),
+            optimized: false,
+        };
+        let done = |sent: Vec<FromWorker>| {
+            sent.into_iter()
+                .find_map(|m| match m {
+                    FromWorker::Done { outcome, .. } => encode(&outcome).ok(),
+                    _ => None,
+                })
+                .expect("an answer")
+        };
+        let mut one = Vec::new();
+        serve(1, &job, &CancelToken::new(), &mut |m| one.push(m));
+        let one = done(one);
+        for pool in [2usize, 3, 7] {
+            let mut searches = Vec::new();
+            for part in 0..pool {
+                let indices: Vec<usize> = (part..7).step_by(pool).collect();
+                let mut sent = Vec::new();
+                let mut state = WorkerState::default();
+                state.serve_curve_part(1, part, &job, &indices, &CancelToken::new(), &mut |m| {
+                    sent.push(encode(&m).expect("encodes"))
+                });
+                for bytes in sent {
+                    if let FromWorker::CurvePart {
+                        searches: Ok(s), ..
+                    } = decode(&bytes).expect("decodes")
+                    {
+                        searches.extend(s);
+                    }
+                }
+            }
+            // Shares arrive in any order.
+            searches.reverse();
+            let mut sent = Vec::new();
+            WorkerState::default().serve_curve_assemble(
+                1,
+                &job,
+                searches,
+                &CancelToken::new(),
+                &mut |m| sent.push(m),
+            );
+            assert_eq!(done(sent), one, "a pool of {pool}");
         }
     }
 

@@ -4,6 +4,12 @@
 //! the worker and starts a fresh one, which is prompt whatever the job is doing. A worker that
 //! dies (a trap in its wasm, or a loader that fails before `Ready`) turns the running or
 //! pending job into a `Failed` event and is replaced at the next job, not in a loop.
+//!
+//! A λ(γ) curve uses every core: its grid points are shared round-robin between the worker
+//! and a pool of helper workers (as many as `navigator.hardwareConcurrency`, at most
+//! [`MAX_POOL`]; `?workers=N` in the page's URL sets it), each searching its points exactly
+//! as one worker would; the worker then assembles the curve from every point's search, so
+//! the answer is the same, byte for byte, whatever the pool's size. Cancelling stops them all.
 
 use std::cell::{Cell, RefCell};
 use std::rc::Rc;
@@ -12,11 +18,53 @@ use wasm_bindgen::JsCast as _;
 use wasm_bindgen::prelude::*;
 use web_sys::{ErrorEvent, MessageEvent, Worker, WorkerOptions, WorkerType};
 
+use sporadic_core::job::Job;
+use sporadic_core::{CurvePointSearch, Progress};
+
 use super::protocol::{FromWorker, Request, ToWorker, decode, encode, event_of};
 use super::{Backend, RunnerEvent};
 
 /// The script Trunk generates next to the worker's wasm.
 const WORKER_LOADER: &str = "./worker_loader.js";
+
+/// Workers that share a curve at most (each holds the solver's wasm, ~1 MB, and its memory).
+const MAX_POOL: usize = 4;
+
+/// How many workers share a curve: `?workers=N` in the URL, else the browser's cores.
+fn pool_size() -> usize {
+    let Some(window) = web_sys::window() else {
+        return 1;
+    };
+    let asked = window.location().search().ok().and_then(|q| {
+        q.trim_start_matches('?')
+            .split('&')
+            .find_map(|kv| kv.strip_prefix("workers="))
+            .and_then(|v| v.parse::<usize>().ok())
+    });
+    let cores = window.navigator().hardware_concurrency() as usize;
+    asked.unwrap_or(cores).clamp(1, MAX_POOL)
+}
+
+/// A helper worker of the pool: it only ever runs shares of curves.
+struct Helper {
+    live: Option<Live>,
+    ready: Rc<Cell<bool>>,
+    dead: Rc<Cell<bool>>,
+    /// The share waiting for `Ready`.
+    pending: Option<Vec<u8>>,
+    /// The job whose share it runs (for an error event without an id).
+    running: Rc<Cell<Option<u64>>>,
+}
+
+/// A curve being searched by the pool.
+struct SharedCurve {
+    id: u64,
+    job: Box<Job>,
+    parts: usize,
+    arrived: usize,
+    searches: Vec<CurvePointSearch>,
+    fractions: Vec<f64>,
+}
 
 struct Live {
     worker: Worker,
@@ -36,6 +84,13 @@ pub struct WebBackend {
     exports: Vec<u64>,
     /// The job the worker is running.
     running: Rc<Cell<Option<u64>>>,
+    /// Messages for the worker waiting for `Ready` (a share of a curve, its assembly).
+    pending_raw: Vec<(u64, Vec<u8>)>,
+    /// The pool's helpers (started at the first curve, kept for the next).
+    helpers: Vec<Helper>,
+    /// Shares and their progress, from the worker and the helpers.
+    pool_inbox: Rc<RefCell<Vec<FromWorker>>>,
+    shared: Option<SharedCurve>,
 }
 
 impl WebBackend {
@@ -49,6 +104,10 @@ impl WebBackend {
             pending: None,
             exports: Vec::new(),
             running: Rc::new(Cell::new(None)),
+            pending_raw: Vec::new(),
+            helpers: Vec::new(),
+            pool_inbox: Rc::new(RefCell::new(Vec::new())),
+            shared: None,
         };
         b.spawn();
         b
@@ -67,15 +126,23 @@ impl WebBackend {
                 return;
             }
         };
-        let (ready, inbox, ctx, running) = (
+        let (ready, inbox, ctx, running, pool_inbox) = (
             self.ready.clone(),
             self.inbox.clone(),
             self.ctx.clone(),
             self.running.clone(),
+            self.pool_inbox.clone(),
         );
         let on_message = Closure::<dyn FnMut(MessageEvent)>::new(move |ev: MessageEvent| {
             let bytes = js_sys::Uint8Array::new(&ev.data()).to_vec();
             let event = match decode::<FromWorker>(&bytes) {
+                Ok(m @ (FromWorker::CurvePart { .. } | FromWorker::PartProgress { .. })) => {
+                    if matches!(m, FromWorker::CurvePart { .. }) {
+                        running.set(None);
+                    }
+                    pool_inbox.borrow_mut().push(m);
+                    None
+                }
                 Ok(FromWorker::Ready) => {
                     log::info!("worker ready");
                     ready.set(true);
@@ -84,7 +151,11 @@ impl WebBackend {
                 Ok(FromWorker::Done { id, outcome }) => {
                     running.set(None);
                     // What a job's answer costs to ship (the live-mode budget is 200 kB).
-                    log::info!("worker answer for job {id}: {} bytes", bytes.len());
+                    log::info!(
+                        "worker answer for job {id}: {} bytes, fnv {:016x}",
+                        bytes.len(),
+                        fnv(&bytes)
+                    );
                     Some(RunnerEvent::Done { id, outcome })
                 }
                 // An error without an id concerns the job the worker is running.
@@ -133,7 +204,12 @@ impl WebBackend {
             if let Some(live) = self.live.take() {
                 live.worker.terminate();
             }
-            if let Some((id, _)) = self.pending.take() {
+            let waiting = self.pending.take().map(|(id, _)| id).into_iter().chain(
+                std::mem::take(&mut self.pending_raw)
+                    .into_iter()
+                    .map(|(id, _)| id),
+            );
+            for id in waiting {
                 self.inbox.borrow_mut().push(RunnerEvent::Failed {
                     id,
                     message: "the web worker could not start (see the browser console)".into(),
@@ -160,6 +236,19 @@ impl WebBackend {
         }
         for id in std::mem::take(&mut self.exports) {
             messages.push((id, false, ToWorker::ExportSimulation { id }));
+        }
+        for (id, bytes) in std::mem::take(&mut self.pending_raw) {
+            self.running.set(Some(id));
+            if let Err(e) = live
+                .worker
+                .post_message(&js_sys::Uint8Array::from(bytes.as_slice()))
+            {
+                self.running.set(None);
+                self.inbox.borrow_mut().push(RunnerEvent::Failed {
+                    id,
+                    message: format!("posting to the worker: {e:?}"),
+                });
+            }
         }
         for (id, is_run, message) in messages {
             let failure = match encode(&message) {
@@ -192,6 +281,245 @@ impl WebBackend {
     }
 }
 
+impl WebBackend {
+    fn spawn_helper(&self) -> Helper {
+        let ready = Rc::new(Cell::new(false));
+        let dead = Rc::new(Cell::new(false));
+        let running: Rc<Cell<Option<u64>>> = Rc::new(Cell::new(None));
+        let options = WorkerOptions::new();
+        options.set_type(WorkerType::Module);
+        let worker = match Worker::new_with_options(WORKER_LOADER, &options) {
+            Ok(w) => w,
+            Err(e) => {
+                log::error!("could not start a pool worker: {e:?}");
+                dead.set(true);
+                return Helper {
+                    live: None,
+                    ready,
+                    dead,
+                    pending: None,
+                    running,
+                };
+            }
+        };
+        let (r, pool_inbox, inbox, ctx, run) = (
+            ready.clone(),
+            self.pool_inbox.clone(),
+            self.inbox.clone(),
+            self.ctx.clone(),
+            running.clone(),
+        );
+        let on_message = Closure::<dyn FnMut(MessageEvent)>::new(move |ev: MessageEvent| {
+            let bytes = js_sys::Uint8Array::new(&ev.data()).to_vec();
+            match decode::<FromWorker>(&bytes) {
+                Ok(FromWorker::Ready) => r.set(true),
+                Ok(m @ (FromWorker::CurvePart { .. } | FromWorker::PartProgress { .. })) => {
+                    if matches!(m, FromWorker::CurvePart { .. }) {
+                        run.set(None);
+                    }
+                    pool_inbox.borrow_mut().push(m);
+                }
+                Ok(FromWorker::Error { id, message }) => {
+                    if let Some(id) = id.or_else(|| run.take()) {
+                        inbox.borrow_mut().push(RunnerEvent::Failed { id, message });
+                    }
+                }
+                Ok(_) => {}
+                Err(e) => {
+                    if let Some(id) = run.take() {
+                        inbox.borrow_mut().push(RunnerEvent::Failed {
+                            id,
+                            message: format!("unreadable pool worker message: {e}"),
+                        });
+                    }
+                }
+            }
+            ctx.request_repaint();
+        });
+        let (d, inbox, ctx, run) = (
+            dead.clone(),
+            self.inbox.clone(),
+            self.ctx.clone(),
+            running.clone(),
+        );
+        let on_error = Closure::<dyn FnMut(ErrorEvent)>::new(move |ev: ErrorEvent| {
+            let message = format!("a pool worker stopped: {}", ev.message());
+            log::error!("{message}");
+            d.set(true);
+            if let Some(id) = run.take() {
+                inbox.borrow_mut().push(RunnerEvent::Failed { id, message });
+            }
+            ctx.request_repaint();
+        });
+        worker.set_onmessage(Some(on_message.as_ref().unchecked_ref()));
+        worker.set_onerror(Some(on_error.as_ref().unchecked_ref()));
+        Helper {
+            live: Some(Live {
+                worker,
+                _on_message: on_message,
+                _on_error: on_error,
+            }),
+            ready,
+            dead,
+            pending: None,
+            running,
+        }
+    }
+
+    fn stop_helpers(&mut self) {
+        for h in self.helpers.drain(..) {
+            if let Some(live) = h.live {
+                live.worker.terminate();
+            }
+        }
+        self.shared = None;
+        self.pool_inbox.borrow_mut().clear();
+    }
+
+    /// Posts the shares waiting for their helper's `Ready`.
+    fn flush_helpers(&mut self) {
+        for h in &mut self.helpers {
+            if !h.ready.get() {
+                continue;
+            }
+            let (Some(live), Some(bytes)) = (&h.live, h.pending.take()) else {
+                continue;
+            };
+            if let Err(e) = live
+                .worker
+                .post_message(&js_sys::Uint8Array::from(bytes.as_slice()))
+                && let Some(id) = h.running.take()
+            {
+                self.inbox.borrow_mut().push(RunnerEvent::Failed {
+                    id,
+                    message: format!("posting to a pool worker: {e:?}"),
+                });
+            }
+        }
+    }
+
+    /// Shares a curve between the worker and the helpers; false when it runs as one job.
+    fn share_curve(&mut self, id: u64, request: &Request) -> bool {
+        let Job::Curve { points, .. } = &request.job else {
+            return false;
+        };
+        let parts = pool_size().min(*points);
+        if parts < 2 {
+            return false;
+        }
+        while self.helpers.len() < parts - 1 {
+            let h = self.spawn_helper();
+            self.helpers.push(h);
+        }
+        for k in 0..parts - 1 {
+            if self.helpers[k].dead.get() || self.helpers[k].live.is_none() {
+                if let Some(live) = self.helpers[k].live.take() {
+                    live.worker.terminate();
+                }
+                self.helpers[k] = self.spawn_helper();
+            }
+        }
+        let job = Box::new(request.job.clone());
+        for part in 0..parts {
+            let indices: Vec<usize> = (part..*points).step_by(parts).collect();
+            let message = ToWorker::CurvePart {
+                id,
+                part,
+                job: job.clone(),
+                indices,
+            };
+            let bytes = match encode(&message) {
+                Ok(b) => b,
+                Err(e) => {
+                    self.inbox.borrow_mut().push(RunnerEvent::Failed {
+                        id,
+                        message: format!("encoding the request: {e}"),
+                    });
+                    return true;
+                }
+            };
+            if part == 0 {
+                self.pending_raw.push((id, bytes));
+            } else {
+                let h = &mut self.helpers[part - 1];
+                h.running.set(Some(id));
+                h.pending = Some(bytes);
+            }
+        }
+        log::info!("curve job {id}: {parts} workers share its {points} points");
+        self.shared = Some(SharedCurve {
+            id,
+            job,
+            parts,
+            arrived: 0,
+            searches: Vec::new(),
+            fractions: vec![0.0; parts],
+        });
+        true
+    }
+
+    /// Gathers the shares; when all have arrived, the worker assembles the curve.
+    fn gather(&mut self) {
+        let messages = std::mem::take(&mut *self.pool_inbox.borrow_mut());
+        for m in messages {
+            let Some(shared) = self.shared.as_mut() else {
+                continue;
+            };
+            match m {
+                FromWorker::PartProgress { id, part, progress } if id == shared.id => {
+                    if let Some(f) = shared.fractions.get_mut(part) {
+                        *f = progress.fraction;
+                    }
+                    let mean = shared.fractions.iter().sum::<f64>() / shared.parts as f64;
+                    self.inbox.borrow_mut().push(RunnerEvent::Progress {
+                        id,
+                        progress: Progress::new(
+                            mean,
+                            format!("{} ({} workers)", progress.message, shared.parts),
+                        ),
+                    });
+                }
+                FromWorker::CurvePart { id, searches, .. } if id == shared.id => match searches {
+                    Ok(s) => {
+                        shared.searches.extend(s);
+                        shared.arrived += 1;
+                    }
+                    Err(e) => {
+                        self.inbox.borrow_mut().push(RunnerEvent::Done {
+                            id,
+                            outcome: Box::new(Err(e)),
+                        });
+                        self.shared = None;
+                    }
+                },
+                _ => {}
+            }
+        }
+        let complete = self.shared.as_ref().is_some_and(|s| s.arrived == s.parts);
+        if complete && let Some(shared) = self.shared.take() {
+            let message = ToWorker::CurveAssemble {
+                id: shared.id,
+                job: shared.job,
+                searches: shared.searches,
+            };
+            match encode(&message) {
+                Ok(bytes) => self.pending_raw.push((shared.id, bytes)),
+                Err(e) => self.inbox.borrow_mut().push(RunnerEvent::Failed {
+                    id: shared.id,
+                    message: format!("encoding the curve's shares: {e}"),
+                }),
+            }
+        }
+    }
+}
+
+/// FNV-1a of an answer's bytes: the log line that lets a test compare answers across pools.
+fn fnv(bytes: &[u8]) -> u64 {
+    bytes.iter().fold(0xcbf2_9ce4_8422_2325u64, |h, b| {
+        (h ^ u64::from(*b)).wrapping_mul(0x0000_0100_0000_01b3)
+    })
+}
+
 impl Backend for WebBackend {
     fn submit(&mut self, id: u64, request: Request) {
         if self.live.is_none() || self.dead.get() {
@@ -200,8 +528,12 @@ impl Backend for WebBackend {
             }
             self.spawn();
         }
-        self.pending = Some((id, request));
+        self.shared = None;
+        if !self.share_curve(id, &request) {
+            self.pending = Some((id, request));
+        }
         self.flush();
+        self.flush_helpers();
     }
 
     fn export(&mut self, id: u64) {
@@ -215,6 +547,10 @@ impl Backend for WebBackend {
         }
         self.running.set(None);
         self.pending = None;
+        self.pending_raw.clear();
+        // The helpers are stopped too (a share in progress cannot be interrupted otherwise);
+        // the next curve starts new ones.
+        self.stop_helpers();
         self.spawn();
     }
 
@@ -223,7 +559,9 @@ impl Backend for WebBackend {
     }
 
     fn drain(&mut self) -> Vec<RunnerEvent> {
+        self.gather();
         self.flush();
+        self.flush_helpers();
         std::mem::take(&mut *self.inbox.borrow_mut())
     }
 }

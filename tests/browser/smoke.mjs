@@ -16,10 +16,13 @@
 //  4. runs #preset=example1&run=all and checks the reported outcome (feasible synthesis);
 //  5. follows the first three steps of the built-in tour (#lesson=tour), paging with
 //     PageDown as a presenter's remote does, each step complete with its numbers;
+//  6. runs Example 1's λ(γ) curve (the K key) on one Web Worker and on a pool of two, and
+//     checks that the two answers are the same bytes;
 // and takes a screenshot at each size, checked not to be blank.
 import { chromium } from "playwright-core";
 import { readFileSync } from "node:fs";
 import { PNG } from "pngjs";
+import { curveRun } from "./curve.mjs";
 
 const base = process.argv[2] ?? "http://127.0.0.1:8765/sporadic/";
 const out = process.argv[3] ?? "target/browser";
@@ -195,6 +198,18 @@ function notBlank(file, label) {
     ok(`tour: ${await attr(page, "sporadicLesson")}`);
   }
   await context.close();
+}
+
+// 6. The same curve on one worker and on a pool of two: the same bytes.
+{
+  const one = await curveRun(browser, base, "example1", 1);
+  const pool = await curveRun(browser, base, "example1", 2);
+  if (one.error || pool.error) fail(`curve: ${one.error ?? pool.error}`);
+  if (pool.pool !== 2) fail(`the curve ran on ${pool.pool} workers, not 2`);
+  if (!one.fnv || one.fnv !== pool.fnv || one.bytes !== pool.bytes) {
+    fail(`the pool's curve differs: ${one.bytes} bytes fnv ${one.fnv} vs ${pool.bytes} bytes fnv ${pool.fnv}`);
+  }
+  ok(`Example 1's curve: 1 worker ${one.ms} ms, 2 workers ${pool.ms} ms, the same ${pool.bytes} bytes (fnv ${pool.fnv})`);
 }
 
 await browser.close();

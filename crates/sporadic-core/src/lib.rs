@@ -70,7 +70,9 @@ pub use job::{
 pub use progress::Progress;
 pub use rates::{DecayRate, SamplingRate};
 pub use scenario::{Model, Scenario, SimulationOverrides, parse_scenario};
-pub use synthesis::{CurveReport, MaxDecayReport, MinRateReport, SynthesisReport};
+pub use synthesis::{
+    CurvePointSearch, CurveReport, MaxDecayReport, MinRateReport, SynthesisReport,
+};
 
 /// Version of the software, reported in every answer.
 pub const VERSION: &str = env!("CARGO_PKG_VERSION");

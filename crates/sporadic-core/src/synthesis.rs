@@ -8,7 +8,7 @@ use serde::{Deserialize, Serialize};
 
 use crate::cancel::CancelToken;
 use crate::design::Design;
-use crate::error::Result;
+use crate::error::{CoreError, Result};
 use crate::lmi::{Certificate, LmiAttempt, NORMALIZATION, ObserverLmi};
 use crate::moments::{ExactRates, exact_rates};
 use crate::progress::Progress;
@@ -705,6 +705,63 @@ struct PointSearch {
     margin: f64,
 }
 
+/// One point's search as it travels between workers (the browser's pool searches the points
+/// of one curve in several Web Workers, then one of them assembles it): the certified point
+/// (P1, P2, Q̄, R̄) as rows, exact for every f64.
+#[derive(Clone, Debug, Serialize, Deserialize, PartialEq)]
+pub struct CurvePointSearch {
+    /// The point's index on the grid.
+    pub index: usize,
+    pub point: CurvePoint,
+    /// P1, P2, Q̄, R̄ where the search certified a point.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub unknowns: Option<[crate::scenario::Rows; 4]>,
+    pub margin: f64,
+}
+
+impl CurvePointSearch {
+    fn of(index: usize, s: PointSearch) -> Self {
+        Self {
+            index,
+            point: s.point,
+            unknowns: s.unknowns.map(|u| {
+                [
+                    rows_of(&u.p1),
+                    rows_of(&u.p2),
+                    rows_of(&u.q_bar),
+                    rows_of(&u.r_bar),
+                ]
+            }),
+            margin: s.margin,
+        }
+    }
+
+    fn search(self) -> Result<PointSearch> {
+        // Rows that came through a message: refused, not indexed, when they are ragged.
+        fn matrix_of(rows: &Rows, what: &str) -> Result<DMatrix<f64>> {
+            let cols = rows.first().map_or(0, Vec::len);
+            if rows.iter().any(|r| r.len() != cols) {
+                return Err(CoreError::invalid(what, "rows of different lengths"));
+            }
+            Ok(crate::scenario::matrix_of(rows))
+        }
+        let unknowns = match self.unknowns {
+            Some([p1, p2, q_bar, r_bar]) => Some(crate::lmi::LmiUnknowns {
+                p1: matrix_of(&p1, "unknowns.P1")?,
+                p2: matrix_of(&p2, "unknowns.P2")?,
+                q_bar: matrix_of(&q_bar, "unknowns.Q_bar")?,
+                r_bar: matrix_of(&r_bar, "unknowns.R_bar")?,
+            }),
+            None => None,
+        };
+        Ok(PointSearch {
+            point: self.point,
+            unknowns,
+            margin: self.margin,
+        })
+    }
+}
+
 /// The λ(γ) curve on a uniform γ grid (ends included): each point is searched on its own (in
 /// parallel on `threads` threads, results independent of the count), then the curve is
 /// repaired deterministically. A design certified at (λ_j, γ_j) certifies every γ_i ≤ γ_j at
@@ -717,44 +774,72 @@ pub fn curve(
     cancel: &CancelToken,
     progress: &mut dyn FnMut(Progress),
 ) -> Result<CurveReport> {
+    let indices: Vec<usize> = (0..grid.points).collect();
+    let searches = curve_points(design, grid, margin, &indices, threads, cancel, progress)?;
+    assemble_curve(design, grid, margin, searches)
+}
+
+/// The searches of the points `indices` of a curve, each exactly as [`curve`] searches it
+/// (its own share of the curve's budget, nothing shared between points): any partition of
+/// the grid gives the same searches, so a pool of workers gives the same curve as one.
+pub fn curve_points(
+    design: &Design,
+    grid: DecayGrid,
+    margin: f64,
+    indices: &[usize],
+    threads: usize,
+    cancel: &CancelToken,
+    progress: &mut dyn FnMut(Progress),
+) -> Result<Vec<CurvePointSearch>> {
     let lmi = ObserverLmi::new(design);
     let points = grid.points;
-    let grid = grid.values();
+    let values = grid.values();
+    if let Some(bad) = indices.iter().find(|k| **k >= points) {
+        return Err(CoreError::invalid(
+            "indices",
+            format!("point {bad} of a {points}-point curve"),
+        ));
+    }
     // Each point its share of the curve's budget: the answer must not depend on the threads.
     let work = (crate::limits::MAX_CURVE_WORK / points as f64).min(crate::limits::MAX_SEARCH_WORK);
     let mut done = 0usize;
+    let total = indices.len();
     let results = crate::parallel::map_indexed(
-        points,
+        total,
         threads,
-        |k| {
+        |slot| {
             cancel.check()?;
+            let k = indices[slot];
             let (r, unknowns) =
-                min_rate_search(&lmi, design, DecayRate(grid[k]), margin, cancel, work)?;
+                min_rate_search(&lmi, design, DecayRate(values[k]), margin, cancel, work)?;
             let solves = r.steps.iter().map(|s| 1 + s.retries).sum::<usize>()
                 + usize::from(r.method == MinRateMethod::SingleSdp);
             let feasible = r.design.feasible;
-            Ok(PointSearch {
-                point: CurvePoint {
-                    decay_rate: grid[k],
-                    sampling_rate_min: r.sampling_rate_min,
-                    ms_decay_rate: r.design.ms_decay_rate,
-                    necessary_sampling_rate: r.necessary_sampling_rate,
-                    sampling_rate_bracket: r.sampling_rate_bracket,
-                    repaired_from: None,
-                    stopped: r.stopped.clone(),
-                    solves,
-                    sampling_rate_min_optimized: None,
+            Ok(CurvePointSearch::of(
+                k,
+                PointSearch {
+                    point: CurvePoint {
+                        decay_rate: values[k],
+                        sampling_rate_min: r.sampling_rate_min,
+                        ms_decay_rate: r.design.ms_decay_rate,
+                        necessary_sampling_rate: r.necessary_sampling_rate,
+                        sampling_rate_bracket: r.sampling_rate_bracket,
+                        repaired_from: None,
+                        stopped: r.stopped.clone(),
+                        solves,
+                        sampling_rate_min_optimized: None,
+                    },
+                    unknowns,
+                    margin: if feasible { r.design.margin } else { margin },
                 },
-                unknowns,
-                margin: if feasible { r.design.margin } else { margin },
-            })
+            ))
         },
-        &mut |_, r: &Result<PointSearch>| {
+        &mut |_, r: &Result<CurvePointSearch>| {
             done += 1;
             if let Ok(s) = r {
                 let p = &s.point;
                 progress(Progress::new(
-                    done as f64 / points as f64,
+                    done as f64 / total.max(1) as f64,
                     format!(
                         "γ = {:.4}: λ_min = {}",
                         p.decay_rate,
@@ -765,7 +850,35 @@ pub fn curve(
             }
         },
     );
-    let mut searches = results.into_iter().collect::<Result<Vec<_>>>()?;
+    results.into_iter().collect()
+}
+
+/// The curve from the searches of all its points (in any order, each index once): the
+/// deterministic repair of [`curve`].
+pub fn assemble_curve(
+    design: &Design,
+    grid: DecayGrid,
+    margin: f64,
+    mut searches: Vec<CurvePointSearch>,
+) -> Result<CurveReport> {
+    searches.sort_by_key(|s| s.index);
+    let complete =
+        searches.len() == grid.points && searches.iter().enumerate().all(|(k, s)| s.index == k);
+    if !complete {
+        return Err(CoreError::invalid(
+            "searches",
+            format!(
+                "a {}-point curve needs each point's search once; got {} searches",
+                grid.points,
+                searches.len()
+            ),
+        ));
+    }
+    let lmi = ObserverLmi::new(design);
+    let mut searches = searches
+        .into_iter()
+        .map(CurvePointSearch::search)
+        .collect::<Result<Vec<_>>>()?;
     repair(&lmi, design, &mut searches)?;
     Ok(CurveReport {
         points: searches.into_iter().map(|s| s.point).collect(),

@@ -235,6 +235,11 @@ pub(crate) fn resolve_threads(threads: Option<usize>, field: &str) -> Result<usi
 pub fn run(job: &Job, cancel: &CancelToken, progress: &mut dyn FnMut(Progress)) -> Outcome {
     cancel.check()?;
     let output = dispatch(job, cancel, progress)?;
+    finite_answer(job, output)
+}
+
+/// The numbers contract (crate::finite) on a job's answer.
+fn finite_answer(job: &Job, output: JobOutput) -> Outcome {
     match crate::finite::first_non_finite(&output) {
         None => Ok(output),
         Some(path) => Err(CoreError::numerical(format!(
@@ -242,6 +247,64 @@ pub fn run(job: &Job, cancel: &CancelToken, progress: &mut dyn FnMut(Progress)) 
             job.name()
         ))),
     }
+}
+
+/// A curve job's request, or an error naming the job when it is not a curve.
+fn curve_request(job: &Job) -> Result<(search::CurveRequest, bool)> {
+    let Job::Curve {
+        decay_from,
+        decay_to,
+        points,
+        threads,
+        optimized,
+        ..
+    } = job
+    else {
+        return Err(CoreError::invalid(
+            "job",
+            format!("a curve's points were asked of a {} job", job.name()),
+        ));
+    };
+    Ok((
+        search::CurveRequest {
+            decay_from: *decay_from,
+            decay_to: *decay_to,
+            points: *points,
+            threads: *threads,
+        },
+        *optimized,
+    ))
+}
+
+/// A share of a `curve` job for a pool of workers: the searches of the grid points
+/// `indices`, each exactly as the whole job searches it. [`assemble_curve`] of every point's
+/// search gives the whole job's answer, bit for bit, however the grid was shared.
+pub fn curve_points(
+    job: &Job,
+    indices: &[usize],
+    cancel: &CancelToken,
+    progress: &mut dyn FnMut(Progress),
+) -> Result<Vec<crate::synthesis::CurvePointSearch>> {
+    let (request, _) = curve_request(job)?;
+    search::curve_points(&job.model()?, &request, indices, cancel, progress)
+}
+
+/// The answer of a `curve` job from the searches of all its points (the pool's last step),
+/// with the exact-optimal λ when the job asks for it.
+pub fn assemble_curve(
+    job: &Job,
+    searches: Vec<crate::synthesis::CurvePointSearch>,
+    cancel: &CancelToken,
+    progress: &mut dyn FnMut(Progress),
+) -> Result<JobOutput> {
+    cancel.check()?;
+    let (request, optimized) = curve_request(job)?;
+    let model = job.model()?;
+    let mut report = search::assemble_curve(&model, &request, searches)?;
+    if optimized {
+        optimize::optimize_curve(&model, &mut report, cancel, progress)?;
+    }
+    finite_answer(job, JobOutput::Curve(Box::new(report)))
 }
 
 fn dispatch(job: &Job, cancel: &CancelToken, progress: &mut dyn FnMut(Progress)) -> Outcome {

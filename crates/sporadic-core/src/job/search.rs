@@ -70,3 +70,29 @@ pub(super) fn curve(
     super::cost::curve(&design, grid.points)?;
     synthesis::curve(&design, grid, model.margin, threads, cancel, progress)
 }
+
+/// The pool's share of a curve: the searches of the points `indices` (on one thread; a
+/// browser worker has one). Checked and priced like the whole curve.
+pub(super) fn curve_points(
+    model: &Model,
+    request: &CurveRequest,
+    indices: &[usize],
+    cancel: &CancelToken,
+    progress: &mut dyn FnMut(Progress),
+) -> Result<Vec<synthesis::CurvePointSearch>> {
+    let grid = request.grid()?;
+    let design = super::prepare(model)?;
+    super::cost::curve(&design, grid.points)?;
+    synthesis::curve_points(&design, grid, model.margin, indices, 1, cancel, progress)
+}
+
+/// The pool's last step: the curve from every point's search.
+pub(super) fn assemble_curve(
+    model: &Model,
+    request: &CurveRequest,
+    searches: Vec<synthesis::CurvePointSearch>,
+) -> Result<CurveReport> {
+    let grid = request.grid()?;
+    let design = super::prepare(model)?;
+    synthesis::assemble_curve(&design, grid, model.margin, searches)
+}

@@ -1,0 +1,39 @@
+// Browser benchmark (opt-in, not CI): λ(γ) curves in headless Chromium on one Web Worker and
+// on the pool (every core), the answers compared byte for byte (FNV of the encoded answer).
+//
+//   node tests/browser/bench.mjs BASE_URL [OUT.json]
+//
+// BASE_URL serves a release build (trunk build --release --dist target/dist-release).
+// Writes OUT.json (default target/browser-bench.json), which scripts/bench.py puts in
+// docs/benchmarks.md.
+import { chromium } from "playwright-core";
+import { writeFileSync } from "node:fs";
+import { curveRun } from "./curve.mjs";
+
+const base = process.argv[2] ?? "http://127.0.0.1:8765/release/";
+const out = process.argv[3] ?? "target/browser-bench.json";
+const browser = await chromium.launch({
+  executablePath: process.env.CHROMIUM ?? "/usr/bin/chromium",
+  headless: true,
+  args: ["--no-sandbox", "--use-angle=swiftshader", "--enable-unsafe-swiftshader"],
+});
+const rows = [];
+for (const preset of ["example1", "two-output"]) {
+  const one = await curveRun(browser, base, preset, 1);
+  const pool = await curveRun(browser, base, preset, 0);
+  if (one.error || pool.error) {
+    console.error(one.error ?? pool.error);
+    process.exit(1);
+  }
+  const same = one.fnv === pool.fnv && one.bytes === pool.bytes;
+  console.log(`${preset}: 1 worker ${one.ms} ms, pool of ${pool.pool} (${pool.cores} cores) ${pool.ms} ms, answers ${same ? "identical" : "DIFFERENT"} (${pool.bytes} bytes, fnv ${pool.fnv})`);
+  rows.push({
+    what: `25-point λ(γ) curve, ${preset}, γ 0.02–0.12, pool of ${pool.pool} workers`,
+    time_s: pool.ms / 1000,
+    baseline: `1 worker ${(one.ms / 1000).toFixed(2)} s`,
+    ratio: `${(one.ms / pool.ms).toFixed(2)}×${same ? ", same answer" : ", DIFFERENT answer"}`,
+  });
+  if (!same) process.exitCode = 1;
+}
+await browser.close();
+writeFileSync(out, JSON.stringify({ rows }, null, 1));

@@ -1,0 +1,35 @@
+// A λ(γ) curve run in the browser app, the way a user starts it (the K key), on a pool of
+// `workers` Web Workers (`?workers=N`). Returns the job's time as the app reports it, the
+// answer's size and its FNV hash (logged by the web back end), and the pool size it used.
+export async function curveRun(browser, base, preset, workers, timeoutMs = 600_000) {
+  const context = await browser.newContext({ viewport: { width: 1280, height: 720 } });
+  const page = await context.newPage();
+  const lines = [];
+  page.on("console", (m) => lines.push(m.text()));
+  const url = `${base}${workers ? `?workers=${workers}` : ""}#preset=${preset}`;
+  await page.goto(url);
+  await page.waitForFunction(() => document.body.dataset.sporadicLayout, null, { timeout: 120_000 });
+  await page.waitForTimeout(2500);
+  const cores = await page.evaluate(() => navigator.hardwareConcurrency);
+  await page.keyboard.press("Escape");
+  await page.mouse.move(900, 400);
+  await page.waitForTimeout(300);
+  const start = lines.length;
+  await page.keyboard.press("k");
+  const t0 = Date.now();
+  let done = null;
+  while (Date.now() - t0 < timeoutMs) {
+    done = lines.slice(start).find((l) => /last-job: λ\(γ\) curve/.test(l));
+    if (done) break;
+    await page.waitForTimeout(200);
+  }
+  await context.close();
+  if (!done) return { error: `no curve answer within ${timeoutMs / 1000} s`, lines };
+  const ms = Number(/ (\d+) ms$/.exec(done)?.[1] ?? /([\d.]+) s$/.exec(done)?.[1] * 1000);
+  const answers = lines.slice(start).filter((l) => l.includes("worker answer for job"));
+  const last = answers[answers.length - 1] ?? "";
+  const m = /: (\d+) bytes, fnv ([0-9a-f]+)/.exec(last);
+  const shared = lines.slice(start).find((l) => /workers share its/.test(l));
+  const pool = shared ? Number(/(\d+) workers share/.exec(shared)[1]) : 1;
+  return { ms, bytes: m ? Number(m[1]) : null, fnv: m ? m[2] : null, pool, cores, done };
+}

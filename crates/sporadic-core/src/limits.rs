@@ -72,14 +72,16 @@ pub const MAX_ENGINE_WORK: f64 = 4e10;
 /// 5 D³ in matrix–vector equivalents): about 30 s natively. Beyond it, the trajectory of
 /// the full error state (D up to 1378) is left out with a note; that of χ̃ always fits.
 pub const MAX_MOMENT_WORK: f64 = 1e11;
-/// The work of a search (γ_max, λ_min) in solves of LMI (23) weighted by size: a solve of size
-/// n + p = d weighs (d/9)⁴ (one unit is a solve of the paper's Example 1, a few ms; clarabel's
-/// time grows about so with d). About a minute natively; a search that reaches it stops and
-/// says so, with its bracket as it stands.
-pub const MAX_SEARCH_WORK: f64 = 20_000.0;
-/// The same for a whole λ(γ) curve (its points run on every core), shared equally by its
-/// points so that the answer does not depend on the number of threads.
-pub const MAX_CURVE_WORK: f64 = 20_000.0;
+/// The work of a search (γ_max, λ_min) in solves of LMI (23) weighted by size
+/// (`lmi::solve_weight`; one unit is a solve of the paper's Example 1, 20 interior-point
+/// iterations, about 4 ms here) and priced by the iterations each solve took: about 53 s on
+/// one core. A search that reaches it stops and says so, with its bracket as it stands.
+pub const MAX_SEARCH_WORK: f64 = 13_000.0;
+/// The same for a whole λ(γ) curve, shared equally by its points so that the answer does not
+/// depend on the number of threads: about 53 s on one core whatever the size (the soak run
+/// measured 77 s at 20 000 units and 61 s at 15 000 for n = 24).
+pub const MAX_CURVE_WORK: f64 = 13_000.0;
 /// Solves a curve point typically needs: a curve whose points × this × weight exceeds
-/// [`MAX_CURVE_WORK`] is refused before it starts.
-pub const TYPICAL_SOLVES_PER_POINT: f64 = 30.0;
+/// [`MAX_CURVE_WORK`] is refused before it starts (25 points of `two-output` fit, as the
+/// app's default curve needs).
+pub const TYPICAL_SOLVES_PER_POINT: f64 = 20.0;

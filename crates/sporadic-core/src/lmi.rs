@@ -326,10 +326,10 @@ impl ObserverLmi {
         self.layout.n + self.layout.p
     }
 
-    /// The work of one solve in units of a solve of the paper's Example 1 (n + p = 9):
-    /// (d/9)⁴ for d = n + p, at least 1 (docs/scenario.md, limits).
+    /// The work of one solve in units of a solve of the paper's Example 1 (n + p = 9)
+    /// ([`solve_weight`] of n + p).
     pub fn solve_weight(&self) -> f64 {
-        (self.dimension() as f64 / 9.0).powi(4).max(1.0)
+        solve_weight(self.dimension())
     }
 
     /// The bound every (Q, W) obeys: λ ≥ γ + 2 max Re eig 𝔄 (docs/math.md §7), clamped at 0.
@@ -514,4 +514,14 @@ impl ObserverLmi {
             .then(|| dual - 1e-6 * dual.abs().max(1.0));
         Ok((bound, report))
     }
+}
+
+/// The work of one solve of LMI (23) of size d = n + p, in units of a solve of Example 1
+/// (d = 9): (d/9)⁴, times (d/20)^2.7 beyond d = 20 (docs/scenario.md, limits). Measured
+/// per interior-point iteration on this machine: 28× Example 1's at d = 20 (`two-output`,
+/// (20/9)⁴ = 24), 110× at d = 25 (n = 24, p = 1, where (25/9)⁴ alone is 60 and let a curve
+/// at the size limit run 97 s).
+pub fn solve_weight(dimension: usize) -> f64 {
+    let d = dimension as f64;
+    ((d / 9.0).powi(4) * (d / 20.0).powf(2.7).max(1.0)).max(1.0)
 }

@@ -164,11 +164,18 @@ struct Prober<'a> {
     margin: f64,
     cancel: &'a CancelToken,
     steps: Vec<BisectionStep>,
-    /// Solves left in the search's work budget.
-    remaining: usize,
+    /// Interior-point iterations left in the search's work budget: a solve is priced by the
+    /// iterations it took, because a failing solve near the boundary runs to the iteration
+    /// limit (10–25 times a typical solve's work) and a count of solves let a curve at the
+    /// size limit run 97 s.
+    remaining: u64,
     /// The budget ran out: every further probe is unknown without a solve.
     exhausted: bool,
 }
+
+/// Interior-point iterations of a typical solve of LMI (23) (12–16 on the presets): the unit
+/// of a search's budget is one solve of this many iterations.
+const TYPICAL_ITERATIONS: u64 = 20;
 
 /// A probe: the verdict, the attempt, and the margin it was checked with.
 struct Probe {
@@ -185,20 +192,26 @@ impl<'a> Prober<'a> {
             margin,
             cancel,
             steps: Vec::new(),
-            remaining: (work / lmi.solve_weight()).floor().max(1.0) as usize,
+            remaining: ((work / lmi.solve_weight()).floor().max(1.0) as u64) * TYPICAL_ITERATIONS,
             exhausted: false,
         }
     }
 
-    /// Takes one solve from the budget.
+    /// Whether the budget allows another solve (it is charged after, by [`Self::spend`]).
     fn take(&mut self) -> bool {
         if self.remaining == 0 {
             self.exhausted = true;
             false
         } else {
-            self.remaining -= 1;
             true
         }
+    }
+
+    /// Charges a solve's iterations (at least one) to the budget.
+    fn spend(&mut self, report: &crate::sdp::SolverReport) {
+        self.remaining = self
+            .remaining
+            .saturating_sub(u64::from(report.iterations.max(1)));
     }
 
     /// Why the search stopped early, for its report.
@@ -229,6 +242,7 @@ impl<'a> Prober<'a> {
         }
         let mut retries = 0;
         let mut probe = self.feasibility(rate, decay, &Default::default(), self.margin)?;
+        self.spend(&probe.attempt.solver);
         // The retries of a failed solve. Near the boundary the feasibility SDP often stalls
         // (no progress): the same LMI as a bounded optimization (largest margin under a
         // trace cap) is always feasible and rarely does, but its cap can cut off designs
@@ -238,6 +252,7 @@ impl<'a> Prober<'a> {
             retries += 1;
             let cap = 1e7 * (self.lmi.dimension() as f64);
             let (attempt, _) = self.lmi.solve_max_margin(rate, decay, self.margin, cap)?;
+            self.spend(&attempt.solver);
             if attempt.certified {
                 probe = Probe {
                     verdict: Verdict::Certified,
@@ -254,6 +269,7 @@ impl<'a> Prober<'a> {
                 ..Default::default()
             };
             probe = self.feasibility(rate, decay, &options, self.margin)?;
+            self.spend(&probe.attempt.solver);
         }
         self.steps.push(BisectionStep {
             sampling_rate: rate.get(),

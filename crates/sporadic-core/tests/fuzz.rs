@@ -379,7 +379,14 @@ fn run_case(t: &mut Tally, seed: u64, searches: bool) -> String {
                 v.under_process.process_ms_decay_rate, v.ms_decay_rate
             ));
         }
-        if searches && g.chance(0.15) {
+        // optimize and robustness cost ~100× a case (up to ~15 s at their limits): 15 % of
+        // the cases with searches in `cargo test`, fewer in a long campaign
+        // (SPORADIC_FUZZ_BEYOND=0.02).
+        let share = std::env::var("SPORADIC_FUZZ_BEYOND")
+            .ok()
+            .and_then(|v| v.parse::<f64>().ok())
+            .unwrap_or(0.15);
+        if searches && g.chance(share) {
             beyond(t, seed, &with_observer, &mut g);
         }
         let sim = |threads| Job::Simulate {

@@ -105,19 +105,66 @@ fn every_command_at_the_documented_limits() {
                 sampling_rate: None,
             },
         );
-        for points in [400, 7] {
+        // 400 points are refused for these sizes; then the most the limit allows, on every
+        // core and on one (the limit is meant to hold on one).
+        let curve = |points: usize, threads: Option<usize>| Job::Curve {
+            scenario: s.clone(),
+            decay_from: 0.01,
+            decay_to: 0.3,
+            points,
+            threads,
+            optimized: false,
+        };
+        let most = match run(&curve(400, None), &CancelToken::new(), &mut |_| {}) {
+            Err(e) => {
+                println!("   0.00 s  {name}: curve of 400 points: refused: {e}");
+                e.to_string()
+                    .split("at most ")
+                    .nth(1)
+                    .and_then(|t| t.split(' ').next())
+                    .and_then(|n| n.parse::<usize>().ok())
+                    .unwrap_or(1)
+            }
+            Ok(_) => 400,
+        };
+        for threads in [None, Some(1)] {
             timed(
-                &format!("{name}: curve of {points} points"),
-                &Job::Curve {
+                &format!(
+                    "{name}: curve of {most} points (the limit), {}",
+                    threads.map_or("every core".to_string(), |t| format!("{t} thread"))
+                ),
+                &curve(most, threads),
+            );
+        }
+        // The commands beyond the paper at the same sizes: each priced before it runs.
+        for process in [None, Some(sporadic_core::scenario::ProcessKind::Periodic)] {
+            timed(
+                &format!(
+                    "{name}: optimize ({})",
+                    if process.is_some() {
+                        "periodic"
+                    } else {
+                        "poisson"
+                    }
+                ),
+                &Job::Optimize {
                     scenario: s.clone(),
-                    decay_from: 0.01,
-                    decay_to: 0.3,
-                    points,
-                    threads: None,
-                    optimized: false,
+                    sampling_rate: None,
+                    process,
+                    shape: None,
+                    gain_bound: None,
                 },
             );
         }
+        timed(
+            &format!("{name}: robustness, 200 rates × 5 processes"),
+            &Job::Robustness {
+                scenario: s.clone(),
+                rate_from: 0.1,
+                rate_to: 100.0,
+                points: 200,
+            },
+        );
         let Some(JobOutput::Synthesis(r)) = synth else {
             continue;
         };

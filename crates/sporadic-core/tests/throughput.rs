@@ -3,7 +3,7 @@
 //! default and asserting nothing about speed (benchmarks, not timed tests); run in release:
 //!
 //!     cargo test --release -p sporadic-core --test throughput -- --ignored --nocapture
-//!     cargo test --release -p sporadic-core --target wasm32-unknown-unknown --test throughput -- --ignored --nocapture
+//!     cargo test --release -p sporadic-core --target wasm32-unknown-unknown --test throughput -- --include-ignored --nocapture
 
 use sporadic_core::closed_loop::{FrontEnd, closed_loop};
 use sporadic_core::engine::{EngineRequest, run_engine};

@@ -139,7 +139,7 @@ pub(super) fn simulation(model: &Model, design: &Design) -> Result<EventLimits> 
 /// A λ(γ) curve of `points` points fits the work budget (docs/scenario.md, limits).
 pub(super) fn curve(design: &Design, points: usize) -> Result<()> {
     let d = design.n + design.dims.outputs;
-    let weight = (d as f64 / 9.0).powi(4).max(1.0);
+    let weight = crate::lmi::solve_weight(d);
     let work = points as f64 * TYPICAL_SOLVES_PER_POINT * weight;
     if work > MAX_CURVE_WORK {
         let most = (MAX_CURVE_WORK / (TYPICAL_SOLVES_PER_POINT * weight))

@@ -90,6 +90,9 @@ def main():
     rows["curve_two_2"] = best_wall([CLI, "curve", two, "--decay-from", "0.02", "--decay-to",
                                      "0.3", "--points", "10", "--threads", "2"],
                                     1 if QUICK else 2)
+    # The browser benchmark's curve, natively on the same 2 cores.
+    rows["curve_two_25_2"] = best_wall([CLI, "curve", two, "--decay-from", "0.02", "--decay-to",
+                                        "0.12", "--points", "25", "--threads", "2"], 1)
     sim = best_wall([CLI, "simulate", ex1, "--paths", "2000", "--horizon", "60", "--threads",
                      "1"], repeat)
     print("references…", file=sys.stderr)
@@ -154,6 +157,8 @@ def main():
         f"| {sim_rate:.3g} path-steps/s ({sim[0]:.2f} s) | NumPy {numpy_rate:.3g} "
         f"| {sim_rate / numpy_rate:.0f}× |",
     ]
+    lines.append(f"| 25-point curve, `two-output`, γ 0.02–0.12, whole process, 2 threads (the browser "
+                 f"row's native baseline) | {s(rows['curve_two_25_2'])} | – | – |")
     if sizes:
         lines.append(f"| release wasm, gzip -9 | app {sizes.get('app', 0) / 1e6:.3f} MB + worker "
                      f"{sizes.get('worker', 0) / 1e6:.3f} MB | – | – |")

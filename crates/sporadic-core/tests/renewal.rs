@@ -6,7 +6,8 @@
 mod common;
 
 use common::{
-    EXAMPLE1, EXAMPLE1_PUBLISHED, EXAMPLE2, RAMP, TWO_OUTPUT_PRESET, prepared, scenario, simulate,
+    EXAMPLE1, EXAMPLE1_PUBLISHED, EXAMPLE2, EXAMPLE2_PUBLISHED, RAMP, TWO_OUTPUT_PRESET, prepared,
+    scenario, simulate,
 };
 use nalgebra::DMatrix;
 use sporadic_core::SimulationOverrides;
@@ -30,6 +31,8 @@ fn designs() -> Vec<PresetDesign> {
         ("example1", EXAMPLE1),
         ("example1-published", EXAMPLE1_PUBLISHED),
         ("example2", EXAMPLE2),
+        // The printed design: not mean-square stable (rate −2.81), the roots agree all the same.
+        ("example2-published", EXAMPLE2_PUBLISHED),
         ("ramp-double-integrator", RAMP),
         ("two-output", TWO_OUTPUT_PRESET),
     ] {
@@ -63,9 +66,10 @@ fn poisson_root_of_rho_k_r_equals_the_generator_rate_on_every_preset() {
         eprintln!(
             "{name}: −sa(𝓛) = {generator:.12}, root of ρ(K_r) = 1: {root:.12} (tail-limited: {tail}), rel {rel:.1e}"
         );
-        // 1e-9 on the paper's Example 1; Example 2's dominant eigenvalue is the most sensitive
-        // (measured 1.2e-9): both routes compute an eigenvalue of a non-normal operator.
-        assert!(rel < 1e-8, "{name}: {generator} vs {root}");
+        // Measured: 5e-13 to 2e-11 on five presets, 3.6e-10 on Example 2, whose dominant
+        // eigenvalue is the most sensitive (both routes compute an eigenvalue of a non-normal
+        // operator; a two-sided Rayleigh quotient puts the generator's within 6e-11).
+        assert!(rel < 1e-9, "{name}: {generator} vs {root}");
     }
 }
 

@@ -154,90 +154,13 @@ pub fn results_ui(ui: &mut egui::Ui, r: &Results, revision: u64, probe: &mut Lay
         });
     }
     if let Some(m) = &r.max_decay {
-        section(ui, "Largest γ at λ", m, revision, true, |ui, m| {
-            ui.horizontal_wrapped(|ui| {
-                ui.label(format!("γ_max(λ = {}) =", short(m.design.sampling_rate)))
-                    .on_hover_text(glossary::help("gamma_max"));
-                match m.decay_rate_max {
-                    Some(g) => {
-                        number_ui(ui, g);
-                    }
-                    None => {
-                        ui.label("none certified");
-                    }
-                }
-                ui.label("; no design exceeds");
-                number_ui(ui, m.necessary_decay_rate);
-            });
-            if let Some([lo, hi]) = m.decay_rate_bracket {
-                line(ui, format!("bracket [{}, {}]", short(lo), short(hi)));
-            }
-            if let Some(s) = &m.stopped {
-                line(ui, RichText::new(s).color(WARN));
-            }
-            line(
-                ui,
-                format!(
-                    "{} certified bisection steps of {}",
-                    m.steps.iter().filter(|s| s.certified).count(),
-                    m.steps.len()
-                ),
-            );
-            synthesis_ui(ui, &m.design, "at γ_max");
-        });
+        section(ui, "Largest γ at λ", m, revision, true, max_decay_ui);
     }
     if let Some(m) = &r.min_rate {
-        section(ui, "Smallest λ for γ", m, revision, true, |ui, m| {
-            ui.horizontal_wrapped(|ui| {
-                ui.label(format!("λ_min(γ = {}) =", short(m.design.decay_rate)))
-                    .on_hover_text(glossary::help("lambda_min"));
-                match m.sampling_rate_min {
-                    Some(l) => {
-                        number_ui(ui, l);
-                    }
-                    None => {
-                        ui.label("none certified");
-                    }
-                }
-                ui.label("; every design needs at least")
-                    .on_hover_text(glossary::help("necessary_rate"));
-                number_ui(ui, m.necessary_sampling_rate);
-            });
-            if let Some([lo, hi]) = m.sampling_rate_bracket {
-                line(
-                    ui,
-                    format!(
-                        "bracket [{}, {}]; proven lower bound of the LMI {}; method: {}",
-                        short(lo),
-                        short(hi),
-                        short(m.sampling_rate_lower_bound),
-                        m.method
-                    ),
-                );
-            }
-            if let Some(s) = &m.stopped {
-                line(ui, RichText::new(s).color(WARN));
-            }
-            synthesis_ui(ui, &m.design, "at λ_min");
-        });
+        section(ui, "Smallest λ for γ", m, revision, true, min_rate_ui);
     }
     if let Some(c) = &r.curve {
-        section(ui, "λ(γ) curve", c, revision, false, |ui, c| {
-            egui::Grid::new("curve_table").striped(true).show(ui, |ui| {
-                for h in ["γ", "λ_min (LMI)", "exact rate", "bound", "solves"] {
-                    ui.strong(h);
-                }
-                ui.end_row();
-                for p in &c.points {
-                    number_ui(ui, p.decay_rate);
-                    ui.label(short_opt(p.sampling_rate_min));
-                    ui.label(short_opt(p.ms_decay_rate));
-                    number_ui(ui, p.necessary_sampling_rate);
-                    ui.label(p.solves.to_string());
-                    ui.end_row();
-                }
-            });
-        });
+        section(ui, "λ(γ) curve", c, revision, false, curve_table_ui);
     }
     if let Some(o) = &r.optimize {
         section(
@@ -256,86 +179,11 @@ pub fn results_ui(ui: &mut egui::Ui, r: &Results, revision: u64, probe: &mut Lay
             rb,
             revision,
             false,
-            |ui, rb| {
-                for range in &rb.ranges {
-                    line(
-                        ui,
-                        match (range.stable_from, range.stable_to) {
-                            (Some(a), Some(b)) => format!(
-                                "{}: mean-square stable from λ = {} to {}{}",
-                                range.process,
-                                short(a),
-                                short(b),
-                                if range.interrupted {
-                                    " (with gaps)"
-                                } else {
-                                    ""
-                                }
-                            ),
-                            _ => format!("{}: not mean-square stable on the grid", range.process),
-                        },
-                    );
-                }
-                if let Some(p) = rb.points.iter().find(|p| p.process == "pareto") {
-                    line(ui, RichText::new(format!("pareto: {}", p.verdict)).small());
-                }
-            },
+            robustness_ui,
         );
     }
     if let Some(s) = &r.simulation {
-        section(ui, "Monte-Carlo", s, revision, true, |ui, s| {
-            line(
-                ui,
-                format!(
-                    "{} paths over {} s (step {} s), seed {}, process {}{}; observer {}",
-                    s.paths,
-                    short(s.horizon),
-                    short(s.step),
-                    s.seed,
-                    s.process.name(),
-                    if s.outside_theory {
-                        " — outside the theory"
-                    } else {
-                        ""
-                    },
-                    s.observer_source,
-                ),
-            );
-            ui.horizontal_wrapped(|ui| {
-                value(
-                    ui,
-                    "exact mean-square rate of the observer",
-                    s.ms_decay_rate,
-                );
-                value(ui, "; longest inter-sample gap [s]", s.max_gap);
-                ui.label(format!("over {} gaps", s.gap_histogram.samples));
-            });
-            if !matches!(
-                s.process,
-                sporadic_core::scenario::SamplingProcess::Poisson { .. }
-            ) {
-                let color = if s.under_process.process_mean_square_stable {
-                    GOOD
-                } else {
-                    BAD
-                };
-                line(
-                    ui,
-                    RichText::new(&s.under_process.process_verdict).color(color),
-                );
-            }
-            if let Some(st) = s.stationary_ms_e_p {
-                ui.horizontal_wrapped(|ui| {
-                    value(ui, "noise floor lim E‖e_p‖² (exact)", st);
-                    if let Some(k) = s.noise_gain {
-                        value(ui, "; noise gain κ = floor/σ²", k);
-                    }
-                });
-            }
-            for n in &s.notes {
-                line(ui, RichText::new(n).italics());
-            }
-        });
+        section(ui, "Monte-Carlo", s, revision, true, simulation_ui);
     }
     let end = ui.cursor().min;
     probe.record_scrolled(
@@ -946,5 +794,172 @@ fn title(ui: &mut egui::Ui, text: &str, hover: &str) {
     let r = ui.add(egui::Label::new(RichText::new(text).strong()).wrap());
     if !hover.is_empty() {
         r.on_hover_text(hover);
+    }
+}
+
+/// γ_max at λ, its bracket and the design there.
+fn max_decay_ui(ui: &mut egui::Ui, m: &sporadic_core::MaxDecayReport) {
+    ui.horizontal_wrapped(|ui| {
+        ui.label(format!("γ_max(λ = {}) =", short(m.design.sampling_rate)))
+            .on_hover_text(glossary::help("gamma_max"));
+        match m.decay_rate_max {
+            Some(g) => {
+                number_ui(ui, g);
+            }
+            None => {
+                ui.label("none certified");
+            }
+        }
+        ui.label("; no design exceeds");
+        number_ui(ui, m.necessary_decay_rate);
+    });
+    if let Some([lo, hi]) = m.decay_rate_bracket {
+        line(ui, format!("bracket [{}, {}]", short(lo), short(hi)));
+    }
+    if let Some(s) = &m.stopped {
+        line(ui, RichText::new(s).color(WARN));
+    }
+    line(
+        ui,
+        format!(
+            "{} certified bisection steps of {}",
+            m.steps.iter().filter(|s| s.certified).count(),
+            m.steps.len()
+        ),
+    );
+    synthesis_ui(ui, &m.design, "at γ_max");
+}
+
+/// λ_min at γ, its bracket and the design there.
+fn min_rate_ui(ui: &mut egui::Ui, m: &sporadic_core::MinRateReport) {
+    ui.horizontal_wrapped(|ui| {
+        ui.label(format!("λ_min(γ = {}) =", short(m.design.decay_rate)))
+            .on_hover_text(glossary::help("lambda_min"));
+        match m.sampling_rate_min {
+            Some(l) => {
+                number_ui(ui, l);
+            }
+            None => {
+                ui.label("none certified");
+            }
+        }
+        ui.label("; every design needs at least")
+            .on_hover_text(glossary::help("necessary_rate"));
+        number_ui(ui, m.necessary_sampling_rate);
+    });
+    if let Some([lo, hi]) = m.sampling_rate_bracket {
+        line(
+            ui,
+            format!(
+                "bracket [{}, {}]; proven lower bound of the LMI {}; method: {}",
+                short(lo),
+                short(hi),
+                short(m.sampling_rate_lower_bound),
+                m.method
+            ),
+        );
+    }
+    if let Some(s) = &m.stopped {
+        line(ui, RichText::new(s).color(WARN));
+    }
+    synthesis_ui(ui, &m.design, "at λ_min");
+}
+
+/// The λ(γ) curve as a table.
+fn curve_table_ui(ui: &mut egui::Ui, c: &sporadic_core::CurveReport) {
+    egui::Grid::new("curve_table").striped(true).show(ui, |ui| {
+        for h in ["γ", "λ_min (LMI)", "exact rate", "bound", "solves"] {
+            ui.strong(h);
+        }
+        ui.end_row();
+        for p in &c.points {
+            number_ui(ui, p.decay_rate);
+            ui.label(short_opt(p.sampling_rate_min));
+            ui.label(short_opt(p.ms_decay_rate));
+            number_ui(ui, p.necessary_sampling_rate);
+            ui.label(p.solves.to_string());
+            ui.end_row();
+        }
+    });
+}
+
+/// Where a fixed design is mean-square stable, per process.
+fn robustness_ui(ui: &mut egui::Ui, rb: &sporadic_core::job::RobustnessReport) {
+    for range in &rb.ranges {
+        line(
+            ui,
+            match (range.stable_from, range.stable_to) {
+                (Some(a), Some(b)) => format!(
+                    "{}: mean-square stable from λ = {} to {}{}",
+                    range.process,
+                    short(a),
+                    short(b),
+                    if range.interrupted {
+                        " (with gaps)"
+                    } else {
+                        ""
+                    }
+                ),
+                _ => format!("{}: not mean-square stable on the grid", range.process),
+            },
+        );
+    }
+    if let Some(p) = rb.points.iter().find(|p| p.process == "pareto") {
+        line(ui, RichText::new(format!("pareto: {}", p.verdict)).small());
+    }
+}
+
+/// The Monte-Carlo's settings, rates, the noise floor and its notes.
+fn simulation_ui(ui: &mut egui::Ui, s: &sporadic_core::SimulationReport) {
+    line(
+        ui,
+        format!(
+            "{} paths over {} s (step {} s), seed {}, process {}{}; observer {}",
+            s.paths,
+            short(s.horizon),
+            short(s.step),
+            s.seed,
+            s.process.name(),
+            if s.outside_theory {
+                " — outside the theory"
+            } else {
+                ""
+            },
+            s.observer_source,
+        ),
+    );
+    ui.horizontal_wrapped(|ui| {
+        value(
+            ui,
+            "exact mean-square rate of the observer",
+            s.ms_decay_rate,
+        );
+        value(ui, "; longest inter-sample gap [s]", s.max_gap);
+        ui.label(format!("over {} gaps", s.gap_histogram.samples));
+    });
+    if !matches!(
+        s.process,
+        sporadic_core::scenario::SamplingProcess::Poisson { .. }
+    ) {
+        let color = if s.under_process.process_mean_square_stable {
+            GOOD
+        } else {
+            BAD
+        };
+        line(
+            ui,
+            RichText::new(&s.under_process.process_verdict).color(color),
+        );
+    }
+    if let Some(st) = s.stationary_ms_e_p {
+        ui.horizontal_wrapped(|ui| {
+            value(ui, "noise floor lim E‖e_p‖² (exact)", st);
+            if let Some(k) = s.noise_gain {
+                value(ui, "; noise gain κ = floor/σ²", k);
+            }
+        });
+    }
+    for n in &s.notes {
+        line(ui, RichText::new(n).italics());
     }
 }

@@ -381,41 +381,22 @@ pub(super) fn simulate(
     } else {
         None
     };
-    // The contract on numbers (crate::finite): a diverging loop ends its arrays at the first
-    // grid time where a number stops being finite, and says so.
     let mut observer = observer;
-    let mut top = [
-        &mut ms_chi_tilde_mc,
-        &mut ms_chi_tilde_exact,
-        &mut ms_x_tilde_mc,
-        &mut ms_x_tilde_exact,
-        &mut certificate_bound,
-        &mut exact_ms_e_p,
-    ];
-    let end = top
-        .iter()
-        .map(|a| a.as_deref().map_or(usize::MAX, first_non_finite))
-        .chain([observer.first_non_finite(&time)])
-        .min()
-        .unwrap_or(usize::MAX);
-    let mut time = time;
-    let mut last_finite_time = None;
-    if end < time.len() {
-        observer.truncate(end, &time);
-        for a in top.iter_mut() {
-            if let Some(v) = a.as_mut() {
-                v.truncate(end);
-            }
-        }
-        last_finite_time = end.checked_sub(1).map(|k| time[k]);
-        time.truncate(end);
-    }
     let mut baseline = baseline;
-    if let Some(b) = baseline.as_mut() {
-        let full = run.time_grid();
-        let end = b.first_non_finite(&full).min(time.len());
-        b.truncate(end, &full);
-    }
+    let (time, last_finite_time) = end_at_first_non_finite(
+        time,
+        &run.time_grid(),
+        &mut observer,
+        baseline.as_mut(),
+        [
+            &mut ms_chi_tilde_mc,
+            &mut ms_chi_tilde_exact,
+            &mut ms_x_tilde_mc,
+            &mut ms_x_tilde_exact,
+            &mut certificate_bound,
+            &mut exact_ms_e_p,
+        ],
+    );
     let gaps = gap_histogram(&events, 40);
     let error_flow = crate::moments::error_flow(&design, &q, &w);
     let notes = simulation_notes(
@@ -462,6 +443,40 @@ pub(super) fn simulate(
         stationary_ms_e_p,
         under_process: super::verify::ProcessAnswer::of(&design, &q, &w, run.process)?,
     })
+}
+
+/// The contract on numbers (crate::finite): a diverging loop ends its arrays at the first grid
+/// time where a number stops being finite, and says so. Returns the time grid as it ends and
+/// the last finite time (None when nothing was cut). The baseline ends on its own.
+fn end_at_first_non_finite(
+    mut time: Vec<f64>,
+    full: &[f64],
+    observer: &mut FrontEndReport,
+    baseline: Option<&mut FrontEndReport>,
+    mut arrays: [&mut Option<Vec<f64>>; 6],
+) -> (Vec<f64>, Option<f64>) {
+    let end = arrays
+        .iter()
+        .map(|a| a.as_deref().map_or(usize::MAX, first_non_finite))
+        .chain([observer.first_non_finite(&time)])
+        .min()
+        .unwrap_or(usize::MAX);
+    let mut last_finite_time = None;
+    if end < time.len() {
+        observer.truncate(end, &time);
+        for a in arrays.iter_mut() {
+            if let Some(v) = a.as_mut() {
+                v.truncate(end);
+            }
+        }
+        last_finite_time = end.checked_sub(1).map(|k| time[k]);
+        time.truncate(end);
+    }
+    if let Some(b) = baseline {
+        let end = b.first_non_finite(full).min(time.len());
+        b.truncate(end, full);
+    }
+    (time, last_finite_time)
 }
 
 /// The observer to simulate: given, or synthesized (and certified) at the scenario's (λ, γ),

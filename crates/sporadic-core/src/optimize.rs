@@ -92,7 +92,13 @@ impl Objective<'_> {
                 _ => f64::NEG_INFINITY,
             });
         }
-        let r = process_rates(self.design, &q, &w, &self.process)?;
+        // Gains far out (the search may try them) can overflow the flow: such a point has no
+        // rate, it is not an error of the search (the fuzz campaign found one, seed 2009777).
+        let r = match process_rates(self.design, &q, &w, &self.process) {
+            Ok(r) => r,
+            Err(CoreError::Numerical(_)) => return Ok(f64::NEG_INFINITY),
+            Err(e) => return Err(e),
+        };
         Ok(match (r.deadbeat, r.ms_decay_rate) {
             (true, _) => self.cap,
             (false, Some(x)) if x.is_finite() => x.min(self.cap),
@@ -105,8 +111,11 @@ impl Objective<'_> {
         if let SamplingProcess::Poisson { rate } = self.process {
             self.evaluations += 1;
             let (q, w) = split(theta, self.n, self.p);
-            if let Some((r, dq, dw)) = poisson_rate_gradient(self.design, &q, &w, rate)? {
-                return Ok((r, join(&dq, &dw)));
+            match poisson_rate_gradient(self.design, &q, &w, rate) {
+                Ok(Some((r, dq, dw))) => return Ok((r, join(&dq, &dw))),
+                // No simple Perron eigenvalue, or a flow that overflowed: differences below.
+                Ok(None) | Err(CoreError::Numerical(_)) => {}
+                Err(e) => return Err(e),
             }
         }
         let r = self.rate(theta)?;

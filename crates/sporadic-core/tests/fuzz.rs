@@ -625,6 +625,17 @@ fn a_few_hundred_scenarios_keep_every_contract() {
     assert!(t.findings.is_empty(), "findings: {:#?}", t.findings);
 }
 
+/// Every seed a campaign once found something with, replayed on every run: the class stays
+/// fixed. 2009777: `optimize` stepped to gains whose error flow overflowed, and the rate's
+/// eigenvalues failed as an internal error (such a point now has no rate).
+#[test]
+fn seeds_that_once_found_something_keep_every_contract() {
+    for seed in [2_009_777] {
+        let t = campaign(seed, 1, true);
+        assert!(t.findings.is_empty(), "findings: {:#?}", t.findings);
+    }
+}
+
 #[test]
 #[ignore = "the long campaign: SPORADIC_FUZZ_CASES=100000, in release"]
 fn fuzz_campaign() {

@@ -628,9 +628,11 @@ fn a_few_hundred_scenarios_keep_every_contract() {
 /// Every seed a campaign once found something with, replayed on every run: the class stays
 /// fixed. 2009777: `optimize` stepped to gains whose error flow overflowed, and the rate's
 /// eigenvalues failed as an internal error (such a point now has no rate).
+const REGRESSION_SEEDS: &[u64] = &[2_009_777];
+
 #[test]
 fn seeds_that_once_found_something_keep_every_contract() {
-    for seed in [2_009_777] {
+    for &seed in REGRESSION_SEEDS {
         let t = campaign(seed, 1, true);
         assert!(t.findings.is_empty(), "findings: {:#?}", t.findings);
     }

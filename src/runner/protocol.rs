@@ -127,11 +127,7 @@ impl WorkerState {
                 id,
                 outcome: Box::new(outcome),
             }),
-            Err(_) => send(FromWorker::Error {
-                id: Some(id),
-                message: "the computation panicked (a bug: please report it with the scenario)"
-                    .into(),
-            }),
+            Err(_) => send(panicked(id)),
         }
     }
 
@@ -159,11 +155,7 @@ impl WorkerState {
         };
         match outcome {
             Ok(searches) => send(FromWorker::CurvePart { id, part, searches }),
-            Err(_) => send(FromWorker::Error {
-                id: Some(id),
-                message: "the computation panicked (a bug: please report it with the scenario)"
-                    .into(),
-            }),
+            Err(_) => send(panicked(id)),
         }
     }
 
@@ -187,11 +179,7 @@ impl WorkerState {
                 id,
                 outcome: Box::new(outcome),
             }),
-            Err(_) => send(FromWorker::Error {
-                id: Some(id),
-                message: "the computation panicked (a bug: please report it with the scenario)"
-                    .into(),
-            }),
+            Err(_) => send(panicked(id)),
         }
     }
 
@@ -205,6 +193,14 @@ impl WorkerState {
                 .map(|r| r.to_csv())
                 .ok_or_else(|| "no Monte-Carlo has run yet".to_string()),
         }
+    }
+}
+
+/// What a job that panicked answers (the worker lives on; the app shows it as a failure).
+fn panicked(id: u64) -> FromWorker {
+    FromWorker::Error {
+        id: Some(id),
+        message: "the computation panicked (a bug: please report it with the scenario)".into(),
     }
 }
 

@@ -22,6 +22,7 @@ fn main() {
             | FromWorker::Done { id, .. }
             | FromWorker::Export { id, .. }
             | FromWorker::CurvePart { id, .. }
+            | FromWorker::SimulationPart { id, .. }
             | FromWorker::PartProgress { id, .. } => Some(*id),
             FromWorker::Error { id, .. } => *id,
             FromWorker::Ready => None,
@@ -86,6 +87,30 @@ fn main() {
                         &mut send,
                     )
                 }
+                Ok(ToWorker::SimulationPart {
+                    id,
+                    part,
+                    parts,
+                    job,
+                }) => state.borrow_mut().serve_simulation_part(
+                    id,
+                    part,
+                    parts,
+                    &job,
+                    &sporadic_core::CancelToken::new(),
+                    &mut send,
+                ),
+                Ok(ToWorker::SimulationAssemble {
+                    id,
+                    request,
+                    shares,
+                }) => state.borrow_mut().serve_simulation_assemble(
+                    id,
+                    &request,
+                    shares,
+                    &sporadic_core::CancelToken::new(),
+                    &mut send,
+                ),
                 Err(e) => send(FromWorker::Error {
                     id: None,
                     message: format!("unreadable request: {e}"),

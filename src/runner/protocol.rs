@@ -8,7 +8,7 @@
 
 use serde::{Deserialize, Serialize};
 use sporadic_core::job::{Job, JobOutput, Outcome};
-use sporadic_core::{CoreError, CurvePointSearch, Progress, SimulationReport};
+use sporadic_core::{CoreError, CurvePointSearch, Progress, SimulationReport, SimulationShare};
 
 use super::RunnerEvent;
 
@@ -51,6 +51,20 @@ pub enum ToWorker {
         job: Box<Job>,
         searches: Vec<CurvePointSearch>,
     },
+    /// A pool worker's share of a Monte-Carlo: batches `part` of `parts` of its paths.
+    SimulationPart {
+        id: u64,
+        part: usize,
+        parts: usize,
+        job: Box<Job>,
+    },
+    /// The Monte-Carlo's answer from every share (sent to one worker of the pool), shown as
+    /// the request asks and kept whole for an export.
+    SimulationAssemble {
+        id: u64,
+        request: Box<Request>,
+        shares: Vec<SimulationShare>,
+    },
 }
 
 #[derive(Clone, Debug, Serialize, Deserialize)]
@@ -77,7 +91,13 @@ pub enum FromWorker {
         part: usize,
         searches: Result<Vec<CurvePointSearch>, CoreError>,
     },
-    /// The progress of a share of a curve.
+    /// A share of a Monte-Carlo: its batches' raw output, or why there is none.
+    SimulationPart {
+        id: u64,
+        part: usize,
+        share: Box<Result<SimulationShare, CoreError>>,
+    },
+    /// The progress of a share of a curve or a Monte-Carlo.
     PartProgress {
         id: u64,
         part: usize,
@@ -112,21 +132,86 @@ impl WorkerState {
             }))
         };
         match outcome {
-            Ok(Ok(JobOutput::Simulation(full))) => {
-                let shown = match request.display {
+            Ok(outcome) => self.answer(id, request.display, outcome, send),
+            Err(_) => send(panicked(id)),
+        }
+    }
+
+    /// Sends a job's outcome as `Done`; a Monte-Carlo is kept whole for an export and sent
+    /// thinned to `display` grid points.
+    fn answer(
+        &mut self,
+        id: u64,
+        display: Option<usize>,
+        outcome: Outcome,
+        send: &mut dyn FnMut(FromWorker),
+    ) {
+        let outcome = match outcome {
+            Ok(JobOutput::Simulation(full)) => {
+                let shown = match display {
                     Some(points) => Box::new(full.thinned(points)),
                     None => full.clone(),
                 };
                 self.last_simulation = Some(full);
-                send(FromWorker::Done {
-                    id,
-                    outcome: Box::new(Ok(JobOutput::Simulation(shown))),
-                });
+                Ok(JobOutput::Simulation(shown))
             }
-            Ok(outcome) => send(FromWorker::Done {
+            other => other,
+        };
+        send(FromWorker::Done {
+            id,
+            outcome: Box::new(outcome),
+        });
+    }
+
+    /// A share of a Monte-Carlo ([`ToWorker::SimulationPart`]).
+    pub fn serve_simulation_part(
+        &mut self,
+        id: u64,
+        part: usize,
+        parts: usize,
+        job: &Job,
+        cancel: &sporadic_core::CancelToken,
+        send: &mut dyn FnMut(FromWorker),
+    ) {
+        let outcome = {
+            let mut progress = |p: Progress| {
+                send(FromWorker::PartProgress {
+                    id,
+                    part,
+                    progress: p,
+                })
+            };
+            std::panic::catch_unwind(std::panic::AssertUnwindSafe(|| {
+                sporadic_core::job::simulation_share(job, part, parts, cancel, &mut progress)
+            }))
+        };
+        match outcome {
+            Ok(share) => send(FromWorker::SimulationPart {
                 id,
-                outcome: Box::new(outcome),
+                part,
+                share: Box::new(share),
             }),
+            Err(_) => send(panicked(id)),
+        }
+    }
+
+    /// The Monte-Carlo from every share ([`ToWorker::SimulationAssemble`]), answered as `Done`.
+    pub fn serve_simulation_assemble(
+        &mut self,
+        id: u64,
+        request: &Request,
+        shares: Vec<SimulationShare>,
+        cancel: &sporadic_core::CancelToken,
+        send: &mut dyn FnMut(FromWorker),
+    ) {
+        let outcome = {
+            let mut progress = |p: Progress| send(FromWorker::Progress { id, progress: p });
+            std::panic::catch_unwind(std::panic::AssertUnwindSafe(|| {
+                sporadic_core::job::assemble_simulation(&request.job, shares, cancel, &mut progress)
+            }))
+        };
+        match outcome {
+            Ok(outcome) => self.answer(id, request.display, outcome, send),
             Err(_) => send(panicked(id)),
         }
     }
@@ -226,7 +311,9 @@ pub fn event_of(message: FromWorker) -> Option<RunnerEvent> {
             message,
         },
         // The pool's own messages: the web back end gathers them (`web.rs`).
-        FromWorker::CurvePart { .. } | FromWorker::PartProgress { .. } => return None,
+        FromWorker::CurvePart { .. }
+        | FromWorker::SimulationPart { .. }
+        | FromWorker::PartProgress { .. } => return None,
     })
 }
 
@@ -344,6 +431,78 @@ mod tests {
                 &mut |m| sent.push(m),
             );
             assert_eq!(done(sent), one, "a pool of {pool}");
+        }
+    }
+
+    /// A Monte-Carlo shared between workers (any pool, through the worker encoding, shares in
+    /// any order) is the same answer, byte for byte, as one worker's, and the assembling
+    /// worker keeps the full run for the export.
+    #[test]
+    fn a_monte_carlo_shared_by_a_pool_is_byte_identical_to_one_worker() {
+        let (scenario, _) = Scenario::from_json(include_str!("../../assets/presets/example1.json"))
+            .expect("preset");
+        let job = Job::Simulate {
+            scenario,
+            overrides: sporadic_core::SimulationOverrides {
+                paths: Some(90),
+                horizon: Some(4.0),
+                threads: Some(1),
+                ..Default::default()
+            },
+        };
+        let request = Request {
+            job: job.clone(),
+            display: Some(50),
+        };
+        let done = |sent: Vec<FromWorker>| {
+            sent.into_iter()
+                .find_map(|m| match m {
+                    FromWorker::Done { outcome, .. } => encode(&outcome).ok(),
+                    _ => None,
+                })
+                .expect("an answer")
+        };
+        let mut one_worker = WorkerState::default();
+        let mut one = Vec::new();
+        one_worker.serve(1, &request, &CancelToken::new(), &mut |m| one.push(m));
+        let one = done(one);
+        for pool in [2usize, 3, 4] {
+            let mut shares = Vec::new();
+            for part in 0..pool {
+                let mut sent = Vec::new();
+                WorkerState::default().serve_simulation_part(
+                    1,
+                    part,
+                    pool,
+                    &job,
+                    &CancelToken::new(),
+                    &mut |m| sent.push(encode(&m).expect("encodes")),
+                );
+                for bytes in sent {
+                    if let FromWorker::SimulationPart { share, .. } =
+                        decode(&bytes).expect("decodes")
+                    {
+                        shares.push((*share).expect("a share"));
+                    }
+                }
+            }
+            assert_eq!(shares.len(), pool);
+            shares.reverse();
+            let mut state = WorkerState::default();
+            let mut sent = Vec::new();
+            state.serve_simulation_assemble(1, &request, shares, &CancelToken::new(), &mut |m| {
+                sent.push(m)
+            });
+            assert_eq!(done(sent), one, "a pool of {pool}");
+            let csv = |m: FromWorker| match m {
+                FromWorker::Export { csv, .. } => csv.expect("a csv"),
+                _ => panic!("an export"),
+            };
+            assert_eq!(
+                csv(state.export(2)),
+                csv(one_worker.export(2)),
+                "the export of a pool of {pool}"
+            );
         }
     }
 

@@ -5,11 +5,14 @@
 //! dies (a trap in its wasm, or a loader that fails before `Ready`) turns the running or
 //! pending job into a `Failed` event and is replaced at the next job, not in a loop.
 //!
-//! A λ(γ) curve uses every core: its grid points are shared round-robin between the worker
-//! and a pool of helper workers (as many as `navigator.hardwareConcurrency`, at most
-//! [`MAX_POOL`]; `?workers=N` in the page's URL sets it), each searching its points exactly
-//! as one worker would; the worker then assembles the curve from every point's search, so
-//! the answer is the same, byte for byte, whatever the pool's size. Cancelling stops them all.
+//! A λ(γ) curve and a Monte-Carlo use every core: a curve's grid points are shared
+//! round-robin, a Monte-Carlo's batches of paths in contiguous ranges, between the worker and
+//! a pool of helper workers (as many as `navigator.hardwareConcurrency`, at most
+//! [`MAX_POOL`]; `?workers=N` in the page's URL sets it), each computing its share exactly as
+//! one worker would; the worker then assembles the answer from every share (the curve from
+//! every point's search, the Monte-Carlo's statistics from every batch, summed in batch
+//! order), so the answer is the same, byte for byte, whatever the pool's size. Cancelling
+//! stops them all.
 
 use std::cell::{Cell, RefCell};
 use std::rc::Rc;
@@ -19,7 +22,7 @@ use wasm_bindgen::prelude::*;
 use web_sys::{ErrorEvent, MessageEvent, Worker, WorkerOptions, WorkerType};
 
 use sporadic_core::job::Job;
-use sporadic_core::{CurvePointSearch, Progress};
+use sporadic_core::{CurvePointSearch, Progress, SimulationShare};
 
 use super::protocol::{FromWorker, Request, ToWorker, decode, encode, event_of};
 use super::{Backend, RunnerEvent};
@@ -45,7 +48,7 @@ fn pool_size() -> usize {
     asked.unwrap_or(cores).clamp(1, MAX_POOL)
 }
 
-/// A helper worker of the pool: it only ever runs shares of curves.
+/// A helper worker of the pool: it only ever runs shares of curves and Monte-Carlos.
 struct Helper {
     live: Option<Live>,
     ready: Rc<Cell<bool>>,
@@ -56,14 +59,25 @@ struct Helper {
     running: Rc<Cell<Option<u64>>>,
 }
 
-/// A curve being searched by the pool.
-struct SharedCurve {
+/// A job being computed by the pool.
+struct Shared {
     id: u64,
-    job: Box<Job>,
     parts: usize,
     arrived: usize,
-    searches: Vec<CurvePointSearch>,
     fractions: Vec<f64>,
+    pieces: Pieces,
+}
+
+/// The shares that have arrived, by kind of job.
+enum Pieces {
+    Curve {
+        job: Box<Job>,
+        searches: Vec<CurvePointSearch>,
+    },
+    Simulation {
+        request: Box<Request>,
+        shares: Vec<SimulationShare>,
+    },
 }
 
 struct Live {
@@ -90,7 +104,7 @@ pub struct WebBackend {
     helpers: Vec<Helper>,
     /// Shares and their progress, from the worker and the helpers.
     pool_inbox: Rc<RefCell<Vec<FromWorker>>>,
-    shared: Option<SharedCurve>,
+    shared: Option<Shared>,
 }
 
 impl WebBackend {
@@ -313,8 +327,12 @@ impl WebBackend {
             let bytes = js_sys::Uint8Array::new(&ev.data()).to_vec();
             match decode::<FromWorker>(&bytes) {
                 Ok(FromWorker::Ready) => r.set(true),
-                Ok(m @ (FromWorker::CurvePart { .. } | FromWorker::PartProgress { .. })) => {
-                    if matches!(m, FromWorker::CurvePart { .. }) {
+                Ok(
+                    m @ (FromWorker::CurvePart { .. }
+                    | FromWorker::SimulationPart { .. }
+                    | FromWorker::PartProgress { .. }),
+                ) => {
+                    if !matches!(m, FromWorker::PartProgress { .. }) {
                         run.set(None);
                     }
                     pool_inbox.borrow_mut().push(m);
@@ -398,12 +416,15 @@ impl WebBackend {
         }
     }
 
-    /// Shares a curve between the worker and the helpers; false when it runs as one job.
-    fn share_curve(&mut self, id: u64, request: &Request) -> bool {
-        let Job::Curve { points, .. } = &request.job else {
-            return false;
+    /// Shares a curve or a Monte-Carlo between the worker and the helpers; false when it
+    /// runs as one job (another kind of job, or nothing to share).
+    fn share(&mut self, id: u64, request: &Request) -> bool {
+        let parts = match &request.job {
+            Job::Curve { points, .. } => pool_size().min(*points),
+            job @ Job::Simulate { .. } => sporadic_core::job::simulation_batches(job)
+                .map_or(1, |batches| pool_size().min(batches)),
+            _ => 1,
         };
-        let parts = pool_size().min(*points);
         if parts < 2 {
             return false;
         }
@@ -421,12 +442,19 @@ impl WebBackend {
         }
         let job = Box::new(request.job.clone());
         for part in 0..parts {
-            let indices: Vec<usize> = (part..*points).step_by(parts).collect();
-            let message = ToWorker::CurvePart {
-                id,
-                part,
-                job: job.clone(),
-                indices,
+            let message = match &request.job {
+                Job::Curve { points, .. } => ToWorker::CurvePart {
+                    id,
+                    part,
+                    job: job.clone(),
+                    indices: (part..*points).step_by(parts).collect(),
+                },
+                _ => ToWorker::SimulationPart {
+                    id,
+                    part,
+                    parts,
+                    job: job.clone(),
+                },
             };
             let bytes = match encode(&message) {
                 Ok(b) => b,
@@ -446,27 +474,41 @@ impl WebBackend {
                 h.pending = Some(bytes);
             }
         }
-        log::info!("curve job {id}: {parts} workers share its {points} points");
-        self.shared = Some(SharedCurve {
+        let pieces = match &request.job {
+            Job::Curve { points, .. } => {
+                log::info!("curve job {id}: {parts} workers share its {points} points");
+                Pieces::Curve {
+                    job,
+                    searches: Vec::new(),
+                }
+            }
+            _ => {
+                log::info!("simulate job {id}: {parts} workers share its batches of paths");
+                Pieces::Simulation {
+                    request: Box::new(request.clone()),
+                    shares: Vec::new(),
+                }
+            }
+        };
+        self.shared = Some(Shared {
             id,
-            job,
             parts,
             arrived: 0,
-            searches: Vec::new(),
             fractions: vec![0.0; parts],
+            pieces,
         });
         true
     }
 
-    /// Gathers the shares; when all have arrived, the worker assembles the curve.
+    /// Gathers the shares; when all have arrived, the worker assembles the answer.
     fn gather(&mut self) {
         let messages = std::mem::take(&mut *self.pool_inbox.borrow_mut());
         for m in messages {
             let Some(shared) = self.shared.as_mut() else {
                 continue;
             };
-            match m {
-                FromWorker::PartProgress { id, part, progress } if id == shared.id => {
+            let failed = match (m, &mut shared.pieces) {
+                (FromWorker::PartProgress { id, part, progress }, _) if id == shared.id => {
                     if let Some(f) = shared.fractions.get_mut(part) {
                         *f = progress.fraction;
                     }
@@ -478,35 +520,56 @@ impl WebBackend {
                             format!("{} ({} workers)", progress.message, shared.parts),
                         ),
                     });
+                    None
                 }
-                FromWorker::CurvePart { id, searches, .. } if id == shared.id => match searches {
+                (
+                    FromWorker::CurvePart { id, searches, .. },
+                    Pieces::Curve { searches: all, .. },
+                ) if id == shared.id => match searches {
                     Ok(s) => {
-                        shared.searches.extend(s);
+                        all.extend(s);
                         shared.arrived += 1;
+                        None
                     }
-                    Err(e) => {
-                        self.inbox.borrow_mut().push(RunnerEvent::Done {
-                            id,
-                            outcome: Box::new(Err(e)),
-                        });
-                        self.shared = None;
-                    }
+                    Err(e) => Some(e),
                 },
-                _ => {}
+                (
+                    FromWorker::SimulationPart { id, share, .. },
+                    Pieces::Simulation { shares, .. },
+                ) if id == shared.id => match *share {
+                    Ok(s) => {
+                        shares.push(s);
+                        shared.arrived += 1;
+                        None
+                    }
+                    Err(e) => Some(e),
+                },
+                _ => None,
+            };
+            if let Some(e) = failed {
+                self.inbox.borrow_mut().push(RunnerEvent::Done {
+                    id: shared.id,
+                    outcome: Box::new(Err(e)),
+                });
+                self.shared = None;
             }
         }
         let complete = self.shared.as_ref().is_some_and(|s| s.arrived == s.parts);
         if complete && let Some(shared) = self.shared.take() {
-            let message = ToWorker::CurveAssemble {
-                id: shared.id,
-                job: shared.job,
-                searches: shared.searches,
+            let id = shared.id;
+            let message = match shared.pieces {
+                Pieces::Curve { job, searches } => ToWorker::CurveAssemble { id, job, searches },
+                Pieces::Simulation { request, shares } => ToWorker::SimulationAssemble {
+                    id,
+                    request,
+                    shares,
+                },
             };
             match encode(&message) {
-                Ok(bytes) => self.pending_raw.push((shared.id, bytes)),
+                Ok(bytes) => self.pending_raw.push((id, bytes)),
                 Err(e) => self.inbox.borrow_mut().push(RunnerEvent::Failed {
-                    id: shared.id,
-                    message: format!("encoding the curve's shares: {e}"),
+                    id,
+                    message: format!("encoding the shares: {e}"),
                 }),
             }
         }
@@ -529,7 +592,7 @@ impl Backend for WebBackend {
             self.spawn();
         }
         self.shared = None;
-        if !self.share_curve(id, &request) {
+        if !self.share(id, &request) {
             self.pending = Some((id, request));
         }
         self.flush();

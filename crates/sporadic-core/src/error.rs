@@ -38,6 +38,9 @@ pub enum CoreError {
     /// The SDP solver could not be set up or run.
     #[error("solver: {0}")]
     Solver(String),
+    /// The pieces of a job shared between workers do not fit together (a bug).
+    #[error("internal: {0}")]
+    Internal(String),
 }
 
 /// Whose problem an error is.
@@ -58,7 +61,9 @@ impl CoreError {
             | CoreError::Invalid { .. }
             | CoreError::Assumption { .. }
             | CoreError::Design(_) => ErrorKind::Input,
-            CoreError::Numerical(_) | CoreError::Solver(_) => ErrorKind::Internal,
+            CoreError::Numerical(_) | CoreError::Solver(_) | CoreError::Internal(_) => {
+                ErrorKind::Internal
+            }
             CoreError::Cancelled => ErrorKind::Cancelled,
         }
     }

@@ -65,7 +65,8 @@ pub mod synthesis;
 pub use cancel::CancelToken;
 pub use error::{CoreError, ErrorKind, Result};
 pub use job::{
-    CheckReport, FrontEndReport, Job, JobOutput, Outcome, SimulationReport, VerifyReport, run,
+    CheckReport, FrontEndReport, Job, JobOutput, Outcome, SimulationReport, SimulationShare,
+    VerifyReport, run,
 };
 pub use progress::Progress;
 pub use rates::{DecayRate, SamplingRate};

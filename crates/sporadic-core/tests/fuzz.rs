@@ -24,7 +24,7 @@ use rand_chacha::ChaCha8Rng;
 use rand_chacha::rand_core::{Rng, SeedableRng};
 use serde_json::{Value, json};
 use sporadic_core::finite::first_non_finite;
-use sporadic_core::job::{Job, JobOutput, run};
+use sporadic_core::job::{Job, JobOutput, assemble_simulation, run, simulation_share};
 use sporadic_core::synthesis::Verdict;
 use sporadic_core::{CancelToken, CoreError, ErrorKind, Scenario, SimulationOverrides};
 
@@ -250,6 +250,15 @@ fn job_output(job: &Job) -> Result<JobOutput, CoreError> {
     run(job, &CancelToken::new(), &mut |_| {})
 }
 
+/// A Monte-Carlo shared between `parts` workers as the browser's pool shares it.
+fn pooled_simulation(job: &Job, parts: usize) -> Result<JobOutput, CoreError> {
+    let cancel = CancelToken::new();
+    let shares = (0..parts)
+        .map(|k| simulation_share(job, k, parts, &cancel, &mut |_| {}))
+        .collect::<Result<Vec<_>, _>>()?;
+    assemble_simulation(job, shares, &cancel, &mut |_| {})
+}
+
 /// Errors must be the user's (named field or assumption), never the software's.
 fn judge(
     t: &mut Tally,
@@ -405,6 +414,12 @@ fn run_case(t: &mut Tally, seed: u64, searches: bool) -> String {
             {
                 t.findings
                     .push(format!("seed {seed}: simulate: 1 and 2 threads differ"));
+            }
+            // The browser's pool: three shares of the batches assemble to the same answer.
+            if g.chance(0.25) && pooled_simulation(&sim(1), 3) != Ok(JobOutput::Simulation(a)) {
+                t.findings.push(format!(
+                    "seed {seed}: simulate: a pool of 3 differs from one worker"
+                ));
             }
         }
     }

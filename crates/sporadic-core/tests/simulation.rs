@@ -187,6 +187,44 @@ fn results_are_bit_identical_whatever_the_number_of_threads() {
     assert_eq!(one, run(3));
 }
 
+/// A browser pool shares a Monte-Carlo's batches between workers: any partition (more parts
+/// than batches included, shares arriving in any order) assembles to the whole run's answer,
+/// bit for bit, baseline and displayed paths included.
+#[test]
+fn a_monte_carlo_shared_by_any_pool_is_the_whole_run_bit_for_bit() {
+    use sporadic_core::job::{Job, JobOutput, assemble_simulation, simulation_share};
+    let job = Job::Simulate {
+        scenario: scenario(EXAMPLE1_PUBLISHED),
+        overrides: SimulationOverrides {
+            paths: Some(100),
+            horizon: Some(5.0),
+            threads: Some(1),
+            baseline: Some(Baseline::Zoh),
+            displayed_paths: Some(4),
+            ..Default::default()
+        },
+    };
+    let cancel = CancelToken::new();
+    let whole = sporadic_core::run(&job, &cancel, &mut |_| {}).expect("runs");
+    for parts in [1usize, 2, 3, 7] {
+        let mut shares: Vec<_> = (0..parts)
+            .map(|part| simulation_share(&job, part, parts, &cancel, &mut |_| {}).expect("share"))
+            .collect();
+        shares.reverse();
+        let assembled = assemble_simulation(&job, shares, &cancel, &mut |_| {}).expect("assembles");
+        assert_eq!(assembled, whole, "a pool of {parts}");
+    }
+    let JobOutput::Simulation(r) = &whole else {
+        panic!("a simulation")
+    };
+    assert_eq!(r.observer.displayed.len(), 4);
+    assert!(r.baseline.is_some());
+    // A share missing is an internal error, not a shorter answer.
+    let partial = vec![simulation_share(&job, 0, 2, &cancel, &mut |_| {}).expect("share")];
+    let e = assemble_simulation(&job, partial, &cancel, &mut |_| {}).expect_err("incomplete");
+    assert_eq!(e.kind(), sporadic_core::ErrorKind::Internal, "{e}");
+}
+
 #[test]
 fn processes_outside_the_theory_have_no_exact_outputs_and_say_so() {
     let s = scenario(EXAMPLE1_PUBLISHED);

@@ -143,7 +143,7 @@ pub struct JumpRecord {
 
 /// e_p of every path on the grid, kept in the engine's batches: batch b holds paths
 /// b·LANES.. as [time][lane][component].
-#[derive(Clone, Debug)]
+#[derive(Clone, Debug, Serialize, Deserialize, PartialEq)]
 pub struct EpSamples {
     batches: Vec<Vec<f64>>,
     paths: usize,
@@ -164,7 +164,7 @@ impl EpSamples {
 }
 
 /// Raw per-path output of the engine.
-#[derive(Clone, Debug)]
+#[derive(Clone, Debug, Serialize, Deserialize, PartialEq)]
 pub struct EngineOutput {
     pub e_p: EpSamples,
     /// Σ over paths of each squared norm, per time (in path order).
@@ -492,6 +492,20 @@ pub fn check_step(cl: &ClosedLoop, step: f64) -> Result<()> {
     propagator::sub_grid(cl, step).map(|_| ())
 }
 
+/// How many batches of [`LANES`] paths a run of `paths` paths has: the partition that every
+/// share of a pool of workers cuts along.
+pub fn batch_count(paths: usize) -> usize {
+    paths.div_ceil(LANES)
+}
+
+/// The raw output of the batches `first_batch..first_batch + batches.len()` of a run, one
+/// [`EngineOutput`] per batch: what a worker of a pool computes for its share.
+#[derive(Clone, Debug, Serialize, Deserialize, PartialEq)]
+pub struct EngineShare {
+    pub first_batch: usize,
+    pub batches: Vec<EngineOutput>,
+}
+
 /// Runs all paths in batches on `threads` threads; the output is in path order and does not
 /// depend on `threads`.
 pub fn run_engine(
@@ -501,12 +515,29 @@ pub fn run_engine(
     progress: &mut dyn FnMut(Progress),
     label: &str,
 ) -> Result<EngineOutput> {
+    let all = 0..batch_count(req.paths);
+    let share = run_engine_share(req, all, threads, cancel, progress, label)?;
+    merge_shares(req, vec![share])
+}
+
+/// Runs the batches `batches` of the run (a share of a pool's work) on `threads` threads.
+pub fn run_engine_share(
+    req: &EngineRequest<'_>,
+    batches: std::ops::Range<usize>,
+    threads: usize,
+    cancel: &CancelToken,
+    progress: &mut dyn FnMut(Progress),
+    label: &str,
+) -> Result<EngineShare> {
     if req.steps == 0 || req.paths == 0 {
         return Err(CoreError::Invalid {
             field: "simulation".into(),
             message: "needs at least one path and one step".into(),
         });
     }
+    let batches =
+        batches.start.min(batch_count(req.paths))..batches.end.min(batch_count(req.paths));
+    let first_batch = batches.start;
     let prop = Propagator::new(req.closed_loop, req.step)?;
     let out = readouts(req.closed_loop);
     let norms: Vec<SparseRows> = req
@@ -514,39 +545,67 @@ pub fn run_engine(
         .iter()
         .map(|(_, m)| SparseRows::of(m))
         .collect();
-    let batches = req.paths.div_ceil(LANES);
+    let total = batches.len();
+    let share_paths = (batches.end * LANES).min(req.paths) - (first_batch * LANES).min(req.paths);
     let mut done = 0usize;
     let results = crate::parallel::map_indexed(
-        batches,
+        total,
         threads,
-        |b| {
+        |k| {
             cancel.check()?;
-            let first = b * LANES;
+            let first = (first_batch + k) * LANES;
             let count = LANES.min(req.paths - first);
             Ok(run_batch(req, &prop, &out, &norms, first, count))
         },
         &mut |_, _: &Result<EngineOutput>| {
             done += 1;
             progress(Progress {
-                fraction: done as f64 / batches as f64,
+                fraction: done as f64 / total as f64,
                 message: format!(
                     "{label}: {} of {} paths",
-                    (done * LANES).min(req.paths),
-                    req.paths
+                    (done * LANES).min(share_paths),
+                    share_paths
                 ),
             });
         },
     );
+    Ok(EngineShare {
+        first_batch,
+        batches: results.into_iter().collect::<Result<Vec<_>>>()?,
+    })
+}
+
+/// The run's output from shares that cover its batches (in any order): the batches are
+/// concatenated and their sums added in batch order, so the answer does not depend on how
+/// the batches were shared.
+pub fn merge_shares(req: &EngineRequest<'_>, mut shares: Vec<EngineShare>) -> Result<EngineOutput> {
+    shares.retain(|s| !s.batches.is_empty());
+    shares.sort_by_key(|s| s.first_batch);
+    let batches = batch_count(req.paths);
+    let mut next = 0;
+    for s in &shares {
+        if s.first_batch != next {
+            return Err(CoreError::Internal(format!(
+                "the Monte-Carlo's shares do not cover batch {next} of {batches}"
+            )));
+        }
+        next += s.batches.len();
+    }
+    if next != batches {
+        return Err(CoreError::Internal(format!(
+            "the Monte-Carlo's shares hold {next} of its {batches} batches"
+        )));
+    }
+    let p = req.closed_loop.error_output.nrows();
     let mut e_p = EpSamples {
         batches: Vec::with_capacity(batches),
         paths: req.paths,
         steps: req.steps,
-        p: prop.p,
+        p,
     };
-    let mut sums = vec![vec![0.0; req.steps + 1]; norms.len()];
+    let mut sums = vec![vec![0.0; req.steps + 1]; req.squared_norms.len()];
     let mut displayed = Vec::new();
-    for r in results {
-        let r = r?;
+    for r in shares.into_iter().flat_map(|s| s.batches) {
         e_p.batches.extend(r.e_p.batches);
         for (acc, part) in sums.iter_mut().zip(&r.squared_norm_sums) {
             for (a, v) in acc.iter_mut().zip(part) {

@@ -18,7 +18,7 @@ use serde::{Deserialize, Serialize};
 
 pub use check::{CheckReport, DimensionsReport};
 pub use optimize::{OptimizeReport, RobustnessPoint, RobustnessReport, StabilityRange, parse_kind};
-pub use simulate::{FrontEndReport, SimulationReport};
+pub use simulate::{FrontEndReport, SimulationReport, SimulationShare};
 pub use verify::{ProcessAnswer, VerifyReport};
 
 use crate::assumptions::check_assumptions;
@@ -305,6 +305,53 @@ pub fn assemble_curve(
         optimize::optimize_curve(&model, &mut report, cancel, progress)?;
     }
     finite_answer(job, JobOutput::Curve(Box::new(report)))
+}
+
+/// A `simulate` job's threads, or an error naming the job when it is not a Monte-Carlo.
+fn simulation_threads(job: &Job) -> Result<Option<usize>> {
+    match job {
+        Job::Simulate { overrides, .. } => Ok(overrides.threads),
+        other => Err(CoreError::Internal(format!(
+            "a {} job has no Monte-Carlo to share",
+            other.name()
+        ))),
+    }
+}
+
+/// Share `part` of `parts` of a `simulate` job for a pool of workers: the raw output of a
+/// contiguous range of its batches of paths (cut from the number of paths alone).
+/// [`assemble_simulation`] of every part gives the whole job's answer, bit for bit.
+pub fn simulation_share(
+    job: &Job,
+    part: usize,
+    parts: usize,
+    cancel: &CancelToken,
+    progress: &mut dyn FnMut(Progress),
+) -> Result<SimulationShare> {
+    let threads = simulation_threads(job)?;
+    simulate::simulate_share(&job.model()?, threads, part, parts, cancel, progress)
+}
+
+/// How many batches of paths a `simulate` job runs (the most workers that can share it);
+/// None for another job or a scenario that does not validate (one worker then reports why).
+pub fn simulation_batches(job: &Job) -> Option<usize> {
+    let Job::Simulate { .. } = job else {
+        return None;
+    };
+    let model = job.model().ok()?;
+    Some(crate::engine::batch_count(model.simulation.paths))
+}
+
+/// The answer of a `simulate` job from shares that cover all its batches, in any order.
+pub fn assemble_simulation(
+    job: &Job,
+    shares: Vec<SimulationShare>,
+    cancel: &CancelToken,
+    progress: &mut dyn FnMut(Progress),
+) -> Outcome {
+    let threads = simulation_threads(job)?;
+    let report = simulate::assemble(&job.model()?, threads, shares, cancel, progress)?;
+    finite_answer(job, JobOutput::Simulation(Box::new(report)))
 }
 
 fn dispatch(job: &Job, cancel: &CancelToken, progress: &mut dyn FnMut(Progress)) -> Outcome {

@@ -11,13 +11,16 @@ use crate::design::Design;
 use crate::engine::statistics::{
     GapHistogram, PathStatistics, first_non_finite, first_non_finite_row, gap_histogram, statistics,
 };
-use crate::engine::{DisplayedPath, EngineRequest, run_engine};
+use crate::engine::{
+    DisplayedPath, EngineOutput, EngineRequest, EngineShare, batch_count, merge_shares, run_engine,
+    run_engine_share,
+};
 use crate::error::{CoreError, Result};
 use crate::moments::{exact_mean_e_p, exact_rates, exact_second_moments};
 use crate::progress::Progress;
 use crate::rates::{DecayRate, SamplingRate};
 use crate::sampling::{PathEvents, SamplingProcess, draw_events};
-use crate::scenario::{Model, Plant, Rows, SimulationSettings, rows_of};
+use crate::scenario::{Model, Rows, SimulationSettings, rows_of};
 use crate::synthesis::synthesize_observer;
 
 /// Statistics of one front end (the observer, or the zero-order-hold baseline).
@@ -249,6 +252,202 @@ fn exact_mean_if_poisson(
     }
 }
 
+/// What a Monte-Carlo needs before its paths run, the same in every worker that shares it:
+/// the design, the observer (given, or synthesized and certified), the closed loops, the
+/// sampling events of every path.
+struct Prepared {
+    design: Design,
+    moment_plan: Option<super::cost::MomentPlan>,
+    q: DMatrix<f64>,
+    w: DMatrix<f64>,
+    source: &'static str,
+    certificate: Option<(f64, DecayRate)>,
+    mismatch: bool,
+    cl: ClosedLoop,
+    s0: DVector<f64>,
+    /// The zero-order-hold loop and its initial state, when the baseline is asked for.
+    zoh: Option<(ClosedLoop, DVector<f64>)>,
+    events: Vec<PathEvents>,
+    threads: usize,
+}
+
+impl Prepared {
+    fn new(
+        model: &Model,
+        threads: Option<usize>,
+        progress: &mut dyn FnMut(Progress),
+    ) -> Result<Self> {
+        let threads = super::resolve_threads(threads, "threads")?;
+        let design = super::prepare(model)?;
+        let limits = super::cost::simulation(model, &design)?;
+        let run = &model.simulation;
+        let exact_second = run.process.is_theory() && run.true_plant.is_none();
+        let moment_plan = if exact_second {
+            Some(super::cost::exact_moments(model, &design)?)
+        } else {
+            None
+        };
+        let p = model.dims.outputs;
+        let (q, w, source, certificate) = observer_for(model, &design, progress)?;
+        let plant = run
+            .true_plant
+            .clone()
+            .unwrap_or_else(|| design.plant.clone());
+        let mismatch = run.true_plant.is_some();
+        let cl = closed_loop(&design, Some((&q, &w)), &plant, FrontEnd::Observer)?;
+        let s0 = cl.initial_state(&run.x_p0, &run.w0);
+        // The stiffness check of the event tables runs before any sample is drawn.
+        crate::engine::check_step(&cl, run.step)?;
+        let zoh = if run.baseline {
+            let zoh = closed_loop(&design, None, &plant, FrontEnd::ZeroOrderHold)?;
+            let z0 = zoh.initial_state(&run.x_p0, &run.w0);
+            Some((zoh, z0))
+        } else {
+            None
+        };
+        let events = draw_events(
+            &run.process,
+            run.horizon,
+            run.noise,
+            p,
+            run.paths,
+            run.seed,
+            &limits,
+        )
+        .map_err(|cap| super::cost::event_cap_error(cap, &run.process))?;
+        Ok(Self {
+            design,
+            moment_plan,
+            q,
+            w,
+            source,
+            certificate,
+            mismatch,
+            cl,
+            s0,
+            zoh,
+            events,
+            threads,
+        })
+    }
+
+    /// The engine's request for the observer's loop.
+    fn observer_request<'a>(&'a self, run: &SimulationSettings) -> EngineRequest<'a> {
+        let mut squared_norms = Vec::new();
+        if let (Some(tchi), Some(talpha)) = (&self.cl.chi_tilde, &self.cl.x_alpha_tilde) {
+            squared_norms.push(("chi_tilde", tchi.clone()));
+            squared_norms.push(("x_alpha_tilde", talpha.clone()));
+        }
+        self.request(run, &self.cl, &self.s0, squared_norms)
+    }
+
+    /// The engine's request for the zero-order-hold baseline, on the very same events.
+    fn baseline_request<'a>(&'a self, run: &SimulationSettings) -> Option<EngineRequest<'a>> {
+        let (zoh, z0) = self.zoh.as_ref()?;
+        Some(self.request(run, zoh, z0, Vec::new()))
+    }
+
+    fn request<'a>(
+        &'a self,
+        run: &SimulationSettings,
+        closed_loop: &'a ClosedLoop,
+        initial_state: &DVector<f64>,
+        squared_norms: Vec<(&'static str, DMatrix<f64>)>,
+    ) -> EngineRequest<'a> {
+        EngineRequest {
+            closed_loop,
+            initial_state: initial_state.clone(),
+            horizon: run.horizon,
+            step: run.step,
+            steps: run.steps,
+            paths: run.paths,
+            events: &self.events,
+            displayed: run.displayed,
+            squared_norms,
+        }
+    }
+}
+
+/// A worker's share of a Monte-Carlo (a pool in the browser): the raw output of some of its
+/// batches of paths, for the observer and the baseline. [`assemble`] of shares that cover every
+/// batch is the whole job's answer, bit for bit, however the batches were shared.
+#[derive(Clone, Debug, Serialize, Deserialize, PartialEq)]
+pub struct SimulationShare {
+    pub observer: EngineShare,
+    pub baseline: Option<EngineShare>,
+}
+
+/// The batches share `part` of `parts` runs: contiguous, cut from the batch count alone.
+fn share_batches(paths: usize, part: usize, parts: usize) -> std::ops::Range<usize> {
+    let batches = batch_count(paths);
+    let parts = parts.max(1);
+    batches * part / parts..batches * (part + 1) / parts
+}
+
+/// Runs share `part` of `parts` of the Monte-Carlo of a validated model.
+pub(super) fn simulate_share(
+    model: &Model,
+    threads: Option<usize>,
+    part: usize,
+    parts: usize,
+    cancel: &CancelToken,
+    progress: &mut dyn FnMut(Progress),
+) -> Result<SimulationShare> {
+    let run = &model.simulation;
+    let batches = share_batches(run.paths, part, parts);
+    let prepared = Prepared::new(model, threads, progress)?;
+    let threads = prepared.threads;
+    let observer = run_engine_share(
+        &prepared.observer_request(run),
+        batches.clone(),
+        threads,
+        cancel,
+        progress,
+        "hybrid observer",
+    )?;
+    let baseline = match prepared.baseline_request(run) {
+        Some(req) => Some(run_engine_share(
+            &req,
+            batches,
+            threads,
+            cancel,
+            progress,
+            "zero-order hold",
+        )?),
+        None => None,
+    };
+    Ok(SimulationShare { observer, baseline })
+}
+
+/// The Monte-Carlo's answer from shares that cover all its batches (the pool's last step).
+pub(super) fn assemble(
+    model: &Model,
+    threads: Option<usize>,
+    shares: Vec<SimulationShare>,
+    cancel: &CancelToken,
+    progress: &mut dyn FnMut(Progress),
+) -> Result<SimulationReport> {
+    cancel.check()?;
+    let run = &model.simulation;
+    let prepared = Prepared::new(model, threads, progress)?;
+    let (observer, baseline): (Vec<_>, Vec<_>) =
+        shares.into_iter().map(|s| (s.observer, s.baseline)).unzip();
+    let observed = merge_shares(&prepared.observer_request(run), observer)?;
+    let baseline = match prepared.baseline_request(run) {
+        Some(req) => {
+            let shares = baseline
+                .into_iter()
+                .collect::<Option<Vec<_>>>()
+                .ok_or_else(|| {
+                    CoreError::Internal("a share of the Monte-Carlo has no baseline".into())
+                })?;
+            Some(merge_shares(&req, shares)?)
+        }
+        None => None,
+    };
+    finish(model, &prepared, observed, baseline)
+}
+
 /// Runs the Monte-Carlo of a validated model on `threads` threads (all cores when None).
 pub(super) fn simulate(
     model: &Model,
@@ -256,55 +455,55 @@ pub(super) fn simulate(
     cancel: &CancelToken,
     progress: &mut dyn FnMut(Progress),
 ) -> Result<SimulationReport> {
-    let threads = super::resolve_threads(threads, "threads")?;
-    let design = super::prepare(model)?;
-    let limits = super::cost::simulation(model, &design)?;
     let run = &model.simulation;
-    let exact_second = run.process.is_theory() && run.true_plant.is_none();
-    let moment_plan = if exact_second {
-        Some(super::cost::exact_moments(model, &design)?)
-    } else {
-        None
+    let prepared = Prepared::new(model, threads, progress)?;
+    let threads = prepared.threads;
+    let observed = run_engine(
+        &prepared.observer_request(run),
+        threads,
+        cancel,
+        progress,
+        "hybrid observer",
+    )?;
+    let baseline = match prepared.baseline_request(run) {
+        Some(req) => Some(run_engine(
+            &req,
+            threads,
+            cancel,
+            progress,
+            "zero-order hold",
+        )?),
+        None => None,
     };
+    finish(model, &prepared, observed, baseline)
+}
+
+/// Statistics, exact moments, divergence and notes of a run whose paths have run.
+fn finish(
+    model: &Model,
+    prepared: &Prepared,
+    observed: EngineOutput,
+    baseline_output: Option<EngineOutput>,
+) -> Result<SimulationReport> {
+    let run = &model.simulation;
+    let Prepared {
+        design,
+        moment_plan,
+        q,
+        w,
+        source,
+        certificate,
+        mismatch,
+        cl,
+        s0,
+        zoh,
+        events,
+        threads: _,
+    } = prepared;
+    let (design, q, w, cl, s0, mismatch, certificate) =
+        (design, q, w, cl, s0, *mismatch, *certificate);
     let rate = model.sampling_rate;
     let p = model.dims.outputs;
-    let (q, w, source, certificate) = observer_for(model, &design, progress)?;
-    let plant = run
-        .true_plant
-        .clone()
-        .unwrap_or_else(|| design.plant.clone());
-    let mismatch = run.true_plant.is_some();
-    let cl = closed_loop(&design, Some((&q, &w)), &plant, FrontEnd::Observer)?;
-    let s0 = cl.initial_state(&run.x_p0, &run.w0);
-    // The stiffness check of the event tables runs before any sample is drawn.
-    crate::engine::check_step(&cl, run.step)?;
-    let events = draw_events(
-        &run.process,
-        run.horizon,
-        run.noise,
-        p,
-        run.paths,
-        run.seed,
-        &limits,
-    )
-    .map_err(|cap| super::cost::event_cap_error(cap, &run.process))?;
-    let mut squared_norms = Vec::new();
-    if let (Some(tchi), Some(talpha)) = (&cl.chi_tilde, &cl.x_alpha_tilde) {
-        squared_norms.push(("chi_tilde", tchi.clone()));
-        squared_norms.push(("x_alpha_tilde", talpha.clone()));
-    }
-    let request = EngineRequest {
-        closed_loop: &cl,
-        initial_state: s0.clone(),
-        horizon: run.horizon,
-        step: run.step,
-        steps: run.steps,
-        paths: run.paths,
-        events: &events,
-        displayed: run.displayed,
-        squared_norms,
-    };
-    let observed = run_engine(&request, threads, cancel, progress, "hybrid observer")?;
     let theory = run.process.is_theory();
     let n = run.paths as f64;
     let mc = |k: usize| {
@@ -323,12 +522,12 @@ pub(super) fn simulate(
     let (mut ms_chi_tilde_exact, mut ms_x_tilde_exact) = if let Some(plan) = &moment_plan {
         moment_note = plan.note.clone();
         exact_second_moments(
-            &design,
-            &q,
-            &w,
+            design,
+            q,
+            w,
             rate,
-            &cl,
-            &s0,
+            cl,
+            s0,
             run.step,
             run.steps,
             plan.full_state,
@@ -343,10 +542,10 @@ pub(super) fn simulate(
         (Some(plan), Some(tchi), Some(talpha)) if plan.full_state && run.noise > 0.0 => {
             let n_ext = design.n;
             let mut x0 = nalgebra::DVector::zeros(2 * n_ext + p);
-            x0.rows_mut(0, n_ext).copy_from(&(talpha * &s0));
-            x0.rows_mut(n_ext, n_ext + p).copy_from(&(tchi * &s0));
+            x0.rows_mut(0, n_ext).copy_from(&(talpha * s0));
+            x0.rows_mut(n_ext, n_ext + p).copy_from(&(tchi * s0));
             Some(crate::moments::noise_moments(
-                &design, &q, &w, rate, run.noise, &x0, run.step, run.steps,
+                design, q, w, rate, run.noise, &x0, run.step, run.steps,
             )?)
         }
         _ => None,
@@ -358,7 +557,7 @@ pub(super) fn simulate(
     let time = run.time_grid();
     let mut certificate_bound = match (certificate, &cl.chi_tilde, theory && !mismatch) {
         (Some((cond, gamma)), Some(tchi), true) => {
-            let chi0 = (tchi * &s0).norm_squared();
+            let chi0 = (tchi * s0).norm_squared();
             Some(
                 time.iter()
                     .map(|t| cond * (-gamma.get() * t).exp() * chi0)
@@ -370,16 +569,19 @@ pub(super) fn simulate(
     let observer = FrontEndReport {
         front_end: "hybrid observer".into(),
         statistics: statistics(&observed.e_p),
-        exact_mean_e_p: exact_mean_if_poisson(&cl, rate, theory, &s0, run.step, run.steps)?,
+        exact_mean_e_p: exact_mean_if_poisson(cl, rate, theory, s0, run.step, run.steps)?,
         displayed: observed.displayed,
         diverged_at: None,
     };
-    let baseline = if run.baseline {
-        Some(zoh_baseline(
-            &design, &plant, model, &events, threads, cancel, progress,
-        )?)
-    } else {
-        None
+    let baseline = match (zoh, baseline_output) {
+        (Some((zoh, z0)), Some(out)) => Some(FrontEndReport {
+            front_end: "zero-order hold".into(),
+            statistics: statistics(&out.e_p),
+            exact_mean_e_p: exact_mean_if_poisson(zoh, rate, theory, z0, run.step, run.steps)?,
+            displayed: out.displayed,
+            diverged_at: None,
+        }),
+        _ => None,
     };
     let mut observer = observer;
     let mut baseline = baseline;
@@ -397,8 +599,8 @@ pub(super) fn simulate(
             &mut exact_ms_e_p,
         ],
     );
-    let gaps = gap_histogram(&events, 40);
-    let error_flow = crate::moments::error_flow(&design, &q, &w);
+    let gaps = gap_histogram(events, 40);
+    let error_flow = crate::moments::error_flow(design, q, w);
     let notes = simulation_notes(
         run,
         &NoteFacts {
@@ -430,10 +632,10 @@ pub(super) fn simulate(
         outside_theory: !theory,
         measurement_noise: run.noise,
         model_mismatch: mismatch,
-        observer_source: source.into(),
-        q: rows_of(&q),
-        w: rows_of(&w),
-        ms_decay_rate: exact_rates(&design, &q, &w, rate)?.ms_decay_rate,
+        observer_source: (*source).into(),
+        q: rows_of(q),
+        w: rows_of(w),
+        ms_decay_rate: exact_rates(design, q, w, rate)?.ms_decay_rate,
         baseline,
         notes,
         noise_gain: stationary_ms_e_p
@@ -441,7 +643,7 @@ pub(super) fn simulate(
             .map(|s| s / (run.noise * run.noise)),
         exact_ms_e_p,
         stationary_ms_e_p,
-        under_process: super::verify::ProcessAnswer::of(&design, &q, &w, run.process)?,
+        under_process: super::verify::ProcessAnswer::of(design, q, w, run.process)?,
     })
 }
 
@@ -516,42 +718,6 @@ fn observer_for(
                 .map(|c| (c, gamma));
             (q, w, "synthesized", cond)
         }
-    })
-}
-
-/// The zero-order-hold baseline on the same sample instants (no observer: e_p held).
-fn zoh_baseline(
-    design: &Design,
-    plant: &Plant,
-    model: &Model,
-    events: &[PathEvents],
-    threads: usize,
-    cancel: &CancelToken,
-    progress: &mut dyn FnMut(Progress),
-) -> Result<FrontEndReport> {
-    let run = &model.simulation;
-    let rate = model.sampling_rate;
-    let theory = run.process.is_theory();
-    let zoh = closed_loop(design, None, plant, FrontEnd::ZeroOrderHold)?;
-    let z0 = zoh.initial_state(&run.x_p0, &run.w0);
-    let req = EngineRequest {
-        closed_loop: &zoh,
-        initial_state: z0.clone(),
-        horizon: run.horizon,
-        step: run.step,
-        steps: run.steps,
-        paths: run.paths,
-        events,
-        displayed: run.displayed,
-        squared_norms: Vec::new(),
-    };
-    let out = run_engine(&req, threads, cancel, progress, "zero-order hold")?;
-    Ok(FrontEndReport {
-        front_end: "zero-order hold".into(),
-        statistics: statistics(&out.e_p),
-        exact_mean_e_p: exact_mean_if_poisson(&zoh, rate, theory, &z0, run.step, run.steps)?,
-        displayed: out.displayed,
-        diverged_at: None,
     })
 }
 

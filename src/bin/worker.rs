@@ -92,11 +92,13 @@ fn main() {
                     part,
                     parts,
                     job,
+                    keep,
                 }) => state.borrow_mut().serve_simulation_part(
                     id,
                     part,
                     parts,
                     &job,
+                    keep,
                     &sporadic_core::CancelToken::new(),
                     &mut send,
                 ),

@@ -51,12 +51,16 @@ pub enum ToWorker {
         job: Box<Job>,
         searches: Vec<CurvePointSearch>,
     },
-    /// A pool worker's share of a Monte-Carlo: batches `part` of `parts` of its paths.
+    /// A pool worker's share of a Monte-Carlo: batches `part` of `parts` of its paths. The
+    /// worker that will assemble the answer keeps its own share (`keep`) instead of sending
+    /// it, which spares the largest message a round trip through the page.
     SimulationPart {
         id: u64,
         part: usize,
         parts: usize,
         job: Box<Job>,
+        #[serde(default)]
+        keep: bool,
     },
     /// The Monte-Carlo's answer from every share (sent to one worker of the pool), shown as
     /// the request asks and kept whole for an export.
@@ -91,11 +95,12 @@ pub enum FromWorker {
         part: usize,
         searches: Result<Vec<CurvePointSearch>, CoreError>,
     },
-    /// A share of a Monte-Carlo: its batches' raw output, or why there is none.
+    /// A share of a Monte-Carlo: its batches' raw output (None: kept by the worker for the
+    /// assembly), or why there is none.
     SimulationPart {
         id: u64,
         part: usize,
-        share: Box<Result<SimulationShare, CoreError>>,
+        share: Box<Result<Option<SimulationShare>, CoreError>>,
     },
     /// The progress of a share of a curve or a Monte-Carlo.
     PartProgress {
@@ -114,6 +119,8 @@ pub enum FromWorker {
 #[derive(Default)]
 pub struct WorkerState {
     last_simulation: Option<Box<SimulationReport>>,
+    /// This worker's own share of a Monte-Carlo it will assemble (the job's id).
+    kept_share: Option<(u64, SimulationShare)>,
 }
 
 impl WorkerState {
@@ -163,13 +170,16 @@ impl WorkerState {
         });
     }
 
-    /// A share of a Monte-Carlo ([`ToWorker::SimulationPart`]).
+    /// A share of a Monte-Carlo ([`ToWorker::SimulationPart`]); with `keep`, the share stays
+    /// here for [`Self::serve_simulation_assemble`] and the answer says so.
+    #[allow(clippy::too_many_arguments)]
     pub fn serve_simulation_part(
         &mut self,
         id: u64,
         part: usize,
         parts: usize,
         job: &Job,
+        keep: bool,
         cancel: &sporadic_core::CancelToken,
         send: &mut dyn FnMut(FromWorker),
     ) {
@@ -186,10 +196,18 @@ impl WorkerState {
             }))
         };
         match outcome {
+            Ok(Ok(share)) if keep => {
+                self.kept_share = Some((id, share));
+                send(FromWorker::SimulationPart {
+                    id,
+                    part,
+                    share: Box::new(Ok(None)),
+                })
+            }
             Ok(share) => send(FromWorker::SimulationPart {
                 id,
                 part,
-                share: Box::new(share),
+                share: Box::new(share.map(Some)),
             }),
             Err(_) => send(panicked(id)),
         }
@@ -200,10 +218,15 @@ impl WorkerState {
         &mut self,
         id: u64,
         request: &Request,
-        shares: Vec<SimulationShare>,
+        mut shares: Vec<SimulationShare>,
         cancel: &sporadic_core::CancelToken,
         send: &mut dyn FnMut(FromWorker),
     ) {
+        if let Some((kept_id, share)) = self.kept_share.take()
+            && kept_id == id
+        {
+            shares.push(share);
+        }
         let outcome = {
             let mut progress = |p: Progress| send(FromWorker::Progress { id, progress: p });
             std::panic::catch_unwind(std::panic::AssertUnwindSafe(|| {
@@ -467,14 +490,20 @@ mod tests {
         one_worker.serve(1, &request, &CancelToken::new(), &mut |m| one.push(m));
         let one = done(one);
         for pool in [2usize, 3, 4] {
+            // Part 0 runs on the worker that assembles, which keeps it.
+            let mut state = WorkerState::default();
             let mut shares = Vec::new();
+            let mut kept = 0;
             for part in 0..pool {
                 let mut sent = Vec::new();
-                WorkerState::default().serve_simulation_part(
+                let mut helper = WorkerState::default();
+                let worker = if part == 0 { &mut state } else { &mut helper };
+                worker.serve_simulation_part(
                     1,
                     part,
                     pool,
                     &job,
+                    part == 0,
                     &CancelToken::new(),
                     &mut |m| sent.push(encode(&m).expect("encodes")),
                 );
@@ -482,13 +511,15 @@ mod tests {
                     if let FromWorker::SimulationPart { share, .. } =
                         decode(&bytes).expect("decodes")
                     {
-                        shares.push((*share).expect("a share"));
+                        match (*share).expect("a share") {
+                            Some(s) => shares.push(s),
+                            None => kept += 1,
+                        }
                     }
                 }
             }
-            assert_eq!(shares.len(), pool);
+            assert_eq!((shares.len(), kept), (pool - 1, 1));
             shares.reverse();
-            let mut state = WorkerState::default();
             let mut sent = Vec::new();
             state.serve_simulation_assemble(1, &request, shares, &CancelToken::new(), &mut |m| {
                 sent.push(m)

@@ -150,8 +150,12 @@ impl WebBackend {
         let on_message = Closure::<dyn FnMut(MessageEvent)>::new(move |ev: MessageEvent| {
             let bytes = js_sys::Uint8Array::new(&ev.data()).to_vec();
             let event = match decode::<FromWorker>(&bytes) {
-                Ok(m @ (FromWorker::CurvePart { .. } | FromWorker::PartProgress { .. })) => {
-                    if matches!(m, FromWorker::CurvePart { .. }) {
+                Ok(
+                    m @ (FromWorker::CurvePart { .. }
+                    | FromWorker::SimulationPart { .. }
+                    | FromWorker::PartProgress { .. }),
+                ) => {
+                    if !matches!(m, FromWorker::PartProgress { .. }) {
                         running.set(None);
                     }
                     pool_inbox.borrow_mut().push(m);
@@ -449,11 +453,13 @@ impl WebBackend {
                     job: job.clone(),
                     indices: (part..*points).step_by(parts).collect(),
                 },
+                // Part 0 runs on the worker, which assembles: it keeps its share.
                 _ => ToWorker::SimulationPart {
                     id,
                     part,
                     parts,
                     job: job.clone(),
+                    keep: part == 0,
                 },
             };
             let bytes = match encode(&message) {
@@ -538,7 +544,7 @@ impl WebBackend {
                     Pieces::Simulation { shares, .. },
                 ) if id == shared.id => match *share {
                     Ok(s) => {
-                        shares.push(s);
+                        shares.extend(s);
                         shared.arrived += 1;
                         None
                     }

@@ -22,7 +22,7 @@
 import { chromium } from "playwright-core";
 import { readFileSync } from "node:fs";
 import { PNG } from "pngjs";
-import { curveRun } from "./curve.mjs";
+import { curveRun, monteCarloRun } from "./curve.mjs";
 
 const base = process.argv[2] ?? "http://127.0.0.1:8765/sporadic/";
 const out = process.argv[3] ?? "target/browser";
@@ -210,6 +210,18 @@ function notBlank(file, label) {
     fail(`the pool's curve differs: ${one.bytes} bytes fnv ${one.fnv} vs ${pool.bytes} bytes fnv ${pool.fnv}`);
   }
   ok(`Example 1's curve: 1 worker ${one.ms} ms, 2 workers ${pool.ms} ms, the same ${pool.bytes} bytes (fnv ${pool.fnv})`);
+}
+
+// 7. The same Monte-Carlo on one worker and on a pool of two (its batches shared): the same bytes.
+{
+  const one = await monteCarloRun(browser, base, "example1", 1, 400);
+  const pool = await monteCarloRun(browser, base, "example1", 2, 400);
+  if (one.error || pool.error) fail(`Monte-Carlo: ${one.error ?? pool.error}`);
+  if (pool.pool !== 2) fail(`the Monte-Carlo ran on ${pool.pool} workers, not 2`);
+  if (!one.fnv || one.fnv !== pool.fnv || one.bytes !== pool.bytes) {
+    fail(`the pool's Monte-Carlo differs: ${one.bytes} bytes fnv ${one.fnv} vs ${pool.bytes} bytes fnv ${pool.fnv}`);
+  }
+  ok(`Example 1's Monte-Carlo (400 paths): 1 worker ${one.ms} ms, 2 workers ${pool.ms} ms, the same ${pool.bytes} bytes (fnv ${pool.fnv})`);
 }
 
 await browser.close();

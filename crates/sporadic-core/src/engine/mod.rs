@@ -21,6 +21,7 @@
 pub(crate) mod kernels;
 pub(crate) mod propagator;
 pub mod statistics;
+mod wire;
 
 use nalgebra::{DMatrix, DVector};
 use serde::{Deserialize, Serialize};
@@ -145,6 +146,7 @@ pub struct JumpRecord {
 /// b·LANES.. as [time][lane][component].
 #[derive(Clone, Debug, Serialize, Deserialize, PartialEq)]
 pub struct EpSamples {
+    #[serde(with = "wire::arrays")]
     batches: Vec<Vec<f64>>,
     paths: usize,
     steps: usize,
@@ -168,6 +170,7 @@ impl EpSamples {
 pub struct EngineOutput {
     pub e_p: EpSamples,
     /// Σ over paths of each squared norm, per time (in path order).
+    #[serde(with = "wire::arrays")]
     pub squared_norm_sums: Vec<Vec<f64>>,
     pub displayed: Vec<DisplayedPath>,
 }

@@ -95,6 +95,11 @@ def main():
                                         "0.12", "--points", "25", "--threads", "2"], 1)
     sim = best_wall([CLI, "simulate", ex1, "--paths", "2000", "--horizon", "60", "--threads",
                      "1"], repeat)
+    # The browser benchmark's Monte-Carlo (Example 1's horizon of 20 s), natively.
+    rows["sim_2000_1"] = best_wall([CLI, "simulate", ex1, "--paths", "2000", "--threads", "1"],
+                                   repeat)
+    rows["sim_2000_2"] = best_wall([CLI, "simulate", ex1, "--paths", "2000", "--threads", "2"],
+                                   repeat)
     print("references…", file=sys.stderr)
     cvx = json.loads(run(["python3", "benches/cvxpy_reference.py", ex1]).stdout.strip()
                      .splitlines()[-1])
@@ -159,6 +164,9 @@ def main():
     ]
     lines.append(f"| 25-point curve, `two-output`, γ 0.02–0.12, whole process, 2 threads (the browser "
                  f"row's native baseline) | {s(rows['curve_two_25_2'])} | – | – |")
+    lines.append(f"| Monte-Carlo, Example 1, 2000 paths × 2000 steps, whole process, 2 threads (the "
+                 f"browser row's native baseline) | {s(rows['sim_2000_2'])} | 1 thread "
+                 f"{rows['sim_2000_1'][0]:.2f} s | {rows['sim_2000_1'][0] / rows['sim_2000_2'][0]:.2f}× |")
     if sizes:
         lines.append(f"| release wasm, gzip -9 | app {sizes.get('app', 0) / 1e6:.3f} MB + worker "
                      f"{sizes.get('worker', 0) / 1e6:.3f} MB | – | – |")
@@ -178,6 +186,9 @@ def main():
         "--points 10 --threads 1|2",
         "    sporadic-cli simulate assets/presets/example1.json --paths 2000 --horizon 60 "
         "--threads 1",
+        "    sporadic-cli simulate assets/presets/example1.json --paths 2000 --threads 1|2",
+        "    node tests/browser/bench.mjs http://127.0.0.1:8765/release/   (before this script; "
+        "its JSON is read from target/browser-bench.json)",
         "    python3 benches/cvxpy_reference.py assets/presets/example1.json",
         "    OMP_NUM_THREADS=1 python3 benches/numpy_simulation.py 256",
         "",

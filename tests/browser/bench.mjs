@@ -1,5 +1,6 @@
-// Browser benchmark (opt-in, not CI): λ(γ) curves in headless Chromium on one Web Worker and
-// on the pool (every core), the answers compared byte for byte (FNV of the encoded answer).
+// Browser benchmark (opt-in, not CI): λ(γ) curves and a Monte-Carlo in headless Chromium on
+// one Web Worker and on the pool (every core), the answers compared byte for byte (FNV of the
+// encoded answer).
 //
 //   node tests/browser/bench.mjs BASE_URL [OUT.json]
 //
@@ -8,7 +9,7 @@
 // docs/benchmarks.md.
 import { chromium } from "playwright-core";
 import { writeFileSync } from "node:fs";
-import { curveRun } from "./curve.mjs";
+import { curveRun, monteCarloRun } from "./curve.mjs";
 
 const base = process.argv[2] ?? "http://127.0.0.1:8765/release/";
 const out = process.argv[3] ?? "target/browser-bench.json";
@@ -29,6 +30,26 @@ for (const preset of ["example1", "two-output"]) {
   console.log(`${preset}: 1 worker ${one.ms} ms, pool of ${pool.pool} (${pool.cores} cores) ${pool.ms} ms, answers ${same ? "identical" : "DIFFERENT"} (${pool.bytes} bytes, fnv ${pool.fnv})`);
   rows.push({
     what: `25-point λ(γ) curve, ${preset}, γ 0.02–0.12, pool of ${pool.pool} workers`,
+    time_s: pool.ms / 1000,
+    baseline: `1 worker ${(one.ms / 1000).toFixed(2)} s`,
+    ratio: `${(one.ms / pool.ms).toFixed(2)}×${same ? ", same answer" : ", DIFFERENT answer"}`,
+  });
+  if (!same) process.exitCode = 1;
+}
+// The Monte-Carlo of Example 1 with 2000 paths (63 batches), three runs in one page each: the
+// last one is reported (the pool's helpers are running by then; each run draws new paths, so
+// the answers are compared run by run).
+{
+  const one = await monteCarloRun(browser, base, "example1", 1, 2000, 3);
+  const pool = await monteCarloRun(browser, base, "example1", 0, 2000, 3);
+  if (one.error || pool.error) {
+    console.error(one.error ?? pool.error);
+    process.exit(1);
+  }
+  const same = one.fnv === pool.fnv && one.bytes === pool.bytes;
+  console.log(`Monte-Carlo: 1 worker ${one.all.join("/")} ms, pool of ${pool.pool} ${pool.all.join("/")} ms, answers ${same ? "identical" : "DIFFERENT"} (${pool.bytes} bytes, fnv ${pool.fnv})`);
+  rows.push({
+    what: `Monte-Carlo, example1, 2000 paths × 2000 steps, pool of ${pool.pool} workers (third run)`,
     time_s: pool.ms / 1000,
     baseline: `1 worker ${(one.ms / 1000).toFixed(2)} s`,
     ratio: `${(one.ms / pool.ms).toFixed(2)}×${same ? ", same answer" : ", DIFFERENT answer"}`,

@@ -79,7 +79,22 @@ fn join(q: &DMatrix<f64>, w: &DMatrix<f64>) -> DVector<f64> {
     DVector::from_iterator(q.len() + w.len(), q.iter().chain(w.iter()).copied())
 }
 
+/// Rate evaluations one gradient may take: one with the Poisson eigenvector gradient,
+/// 2 dim θ + 1 with central differences (every other process). The budget must afford all of
+/// it before a gradient is asked for, so that no search overruns its budget.
+pub(crate) fn gradient_evaluations(process: &SamplingProcess, n: usize, p: usize) -> usize {
+    match process {
+        SamplingProcess::Poisson { .. } => 1,
+        _ => 2 * (n * p + p * p) + 1,
+    }
+}
+
 impl Objective<'_> {
+    /// Whether `budget` affords one more rate with its gradient.
+    fn affords(&self, budget: usize) -> bool {
+        self.evaluations + gradient_evaluations(&self.process, self.n, self.p) <= budget
+    }
+
     /// The exact rate at θ (−∞ where it is unknown or not finite), capped at `cap`.
     fn rate(&mut self, theta: &DVector<f64>) -> Result<f64> {
         self.evaluations += 1;
@@ -278,6 +293,9 @@ fn local_search(
     let dim = start.len();
     let mut x = start;
     project(&mut x, bound);
+    if !obj.affords(budget) {
+        return Ok((x, f64::NEG_INFINITY, 0, f64::INFINITY));
+    }
     let (mut r, mut g) = obj.rate_and_gradient(&x)?;
     if !r.is_finite() {
         return Ok((x, r, 0, f64::INFINITY));
@@ -287,7 +305,7 @@ fn local_search(
     let mut stationarity = g.norm();
     let mut stalls = 0;
     let mut radius = 1e-3 * (1.0 + x.norm());
-    while obj.evaluations < budget && r < obj.cap {
+    while obj.affords(budget) && r < obj.cap {
         cancel.check()?;
         iterations += 1;
         // Ascent direction (we maximize r): d = H g.
@@ -302,7 +320,7 @@ fn local_search(
         let (mut lo, mut hi) = (0.0_f64, f64::INFINITY);
         let mut accepted = None;
         for _ in 0..30 {
-            if obj.evaluations >= budget {
+            if !obj.affords(budget) {
                 break;
             }
             let mut trial = &x + &d * t;
@@ -354,7 +372,7 @@ fn local_search(
                 let mut rng = Rng(0x9E37_79B9_7F4A_7C15 ^ (iterations as u64));
                 let mut grads = vec![g.clone()];
                 for _ in 0..(dim + 1).min(40) {
-                    if obj.evaluations >= budget {
+                    if !obj.affords(budget) {
                         break;
                     }
                     let bump =
@@ -378,6 +396,9 @@ fn local_search(
                 let mut t = (radius / stationarity).max(1e-12);
                 let mut moved = false;
                 for _ in 0..20 {
+                    if !obj.affords(budget) {
+                        break;
+                    }
                     let mut trial = &x + &dir * t;
                     project(&mut trial, bound);
                     let (rt, gt) = obj.rate_and_gradient(&trial)?;

@@ -306,6 +306,10 @@ fn run_case(t: &mut Tally, seed: u64, searches: bool) -> String {
     } else {
         generated(&mut g).to_string()
     };
+    // SPORADIC_FUZZ_PRINT=1: every case's scenario before it runs, to replay one with the CLI.
+    if std::env::var_os("SPORADIC_FUZZ_PRINT").is_some() {
+        println!("seed {seed}: {text}");
+    }
     let scenario = match sporadic_core::parse_scenario(&text) {
         Ok(s) => s,
         Err(e) => {

@@ -224,3 +224,64 @@ fn under_periodic_sampling_the_optimizer_gains_where_the_lmi_has_nothing_to_say(
             <= out.gain_bound * (1.0 + 1e-12)
     );
 }
+
+/// The budget is a bound, not a wish: a gradient by differences (2 dim θ + 1 rate evaluations)
+/// is asked for only when the budget affords all of it, so no process, start or restart takes
+/// more evaluations than the budget and the start's one. (The fuzz campaign found an Erlang
+/// optimization of the `two-output` design that ran 325 evaluations, 2 minutes, on a budget
+/// of 40.)
+#[test]
+fn an_optimization_never_takes_more_evaluations_than_its_budget() {
+    let (d, q, w, lambda) = lmi_design(EXAMPLE2);
+    let per_gradient = 2 * (q.len() + w.len()) + 1;
+    for process in [
+        SamplingProcess::Periodic { rate: lambda },
+        SamplingProcess::Erlang {
+            rate: lambda,
+            shape: 2,
+        },
+        SamplingProcess::Poisson { rate: lambda },
+    ] {
+        // Less than one gradient, a few gradients, and a budget cut mid-gradient.
+        for budget in [
+            per_gradient - 1,
+            3 * per_gradient,
+            3 * per_gradient + per_gradient / 2,
+        ] {
+            let settings = OptimizeSettings {
+                process,
+                gain_bound: None,
+                restarts: 2,
+                max_evaluations: budget,
+                seed: 5,
+            };
+            let out = optimize_observer(&d, &q, &w, &settings, &CancelToken::new(), &mut |_| {})
+                .expect("optimizes");
+            assert!(
+                out.evaluations <= budget + 1,
+                "{process:?}: {} evaluations on a budget of {budget}",
+                out.evaluations
+            );
+        }
+    }
+}
+
+/// What an optimization costs is checked before it runs: an Erlang optimization of the
+/// 20-state `two-output` observer (81 rate evaluations of ~7e8 operations per gradient) is
+/// refused, naming the field, instead of running for minutes.
+#[test]
+fn an_optimization_whose_gradients_do_not_fit_the_limit_is_refused_naming_the_process() {
+    let scenario: sporadic_core::Scenario =
+        sporadic_core::parse_scenario(TWO_OUTPUT_PRESET).expect("preset");
+    let job = sporadic_core::Job::Optimize {
+        scenario,
+        sampling_rate: None,
+        process: Some(sporadic_core::scenario::ProcessKind::Erlang),
+        shape: Some(2.0),
+        gain_bound: None,
+    };
+    let e = sporadic_core::run(&job, &CancelToken::new(), &mut |_| {}).expect_err("refused");
+    assert_eq!(e.kind(), sporadic_core::ErrorKind::Input, "{e}");
+    assert_eq!(e.field(), Some("simulation.process"), "{e}");
+    assert!(e.to_string().contains("gradients"), "{e}");
+}

@@ -25,6 +25,9 @@ use crate::synthesis::{CurveReport, synthesize_observer};
 const MAX_EVALUATIONS: usize = 20_000;
 /// Fewer than this and the search is pointless: the cost model refuses instead.
 const MIN_EVALUATIONS: usize = 40;
+/// Fewer gradients than this (by differences: every process but Poisson) and the search is
+/// pointless too.
+const MIN_GRADIENTS: usize = 4;
 
 /// The CLI's `optimize` answer.
 #[derive(Clone, Debug, Serialize, Deserialize, PartialEq)]
@@ -86,6 +89,18 @@ fn evaluations_for(design: &Design, process: &SamplingProcess, field: &str) -> R
     let n = (MAX_OPTIMIZE_WORK / per)
         .floor()
         .min(MAX_EVALUATIONS as f64) as usize;
+    // A gradient by differences costs 2 dim θ + 1 evaluations: a search needs a few of them.
+    let gradient = crate::optimize::gradient_evaluations(process, design.n, design.dims.outputs);
+    if gradient > 1 && n < MIN_GRADIENTS * gradient {
+        return Err(CoreError::invalid(
+            field,
+            format!(
+                "optimizing a {}-state observer under {} sampling needs gradients by differences of {gradient} rate evaluations of about {per:.1e} operations each, so fewer than {MIN_GRADIENTS} gradients fit the limit of {MAX_OPTIMIZE_WORK:.0e} operations; use Poisson sampling (exact gradients) or a smaller model",
+                design.n + design.dims.outputs,
+                process.name(),
+            ),
+        ));
+    }
     if n < MIN_EVALUATIONS {
         return Err(CoreError::invalid(
             field,

@@ -646,8 +646,11 @@ fn a_few_hundred_scenarios_keep_every_contract() {
 
 /// Every seed a campaign once found something with, replayed on every run: the class stays
 /// fixed. 2009777: `optimize` stepped to gains whose error flow overflowed, and the rate's
-/// eigenvalues failed as an internal error (such a point now has no rate).
-const REGRESSION_SEEDS: &[u64] = &[2_009_777];
+/// eigenvalues failed as an internal error (such a point now has no rate). 2076085: an
+/// Erlang `optimize` of a 20-state observer ran 325 rate evaluations (2 minutes) on a budget
+/// of 40; it is now refused by its cost before it runs
+/// (`an_optimization_never_takes_more_evaluations_than_its_budget` tests the bound itself).
+const REGRESSION_SEEDS: &[u64] = &[2_009_777, 2_076_085];
 
 #[test]
 fn seeds_that_once_found_something_keep_every_contract() {

@@ -137,21 +137,19 @@ fn every_command_at_the_documented_limits() {
             );
         }
         // The commands beyond the paper at the same sizes: each priced before it runs.
-        for process in [None, Some(sporadic_core::scenario::ProcessKind::Periodic)] {
+        use sporadic_core::scenario::ProcessKind;
+        for (process, shape, label) in [
+            (None, None, "poisson"),
+            (Some(ProcessKind::Periodic), None, "periodic"),
+            (Some(ProcessKind::Erlang), Some(2.0), "erlang k = 2"),
+        ] {
             timed(
-                &format!(
-                    "{name}: optimize ({})",
-                    if process.is_some() {
-                        "periodic"
-                    } else {
-                        "poisson"
-                    }
-                ),
+                &format!("{name}: optimize ({label})"),
                 &Job::Optimize {
                     scenario: s.clone(),
                     sampling_rate: None,
                     process,
-                    shape: None,
+                    shape,
                     gain_bound: None,
                 },
             );

@@ -132,6 +132,8 @@ impl WorkerState {
         cancel: &sporadic_core::CancelToken,
         send: &mut dyn FnMut(FromWorker),
     ) {
+        // Another job: a share kept for an assembly that never came is dropped.
+        self.kept_share = None;
         let outcome = {
             let mut progress = |p: Progress| send(FromWorker::Progress { id, progress: p });
             std::panic::catch_unwind(std::panic::AssertUnwindSafe(|| {
@@ -183,6 +185,7 @@ impl WorkerState {
         cancel: &sporadic_core::CancelToken,
         send: &mut dyn FnMut(FromWorker),
     ) {
+        self.kept_share = None;
         let outcome = {
             let mut progress = |p: Progress| {
                 send(FromWorker::PartProgress {

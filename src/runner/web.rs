@@ -155,7 +155,9 @@ impl WebBackend {
                     | FromWorker::SimulationPart { .. }
                     | FromWorker::PartProgress { .. }),
                 ) => {
-                    if !matches!(m, FromWorker::PartProgress { .. }) {
+                    // Only the job it is running: a late share of an abandoned job must not
+                    // clear the next job's.
+                    if share_id(&m).is_some() && share_id(&m) == running.get() {
                         running.set(None);
                     }
                     pool_inbox.borrow_mut().push(m);
@@ -336,7 +338,7 @@ impl WebBackend {
                     | FromWorker::SimulationPart { .. }
                     | FromWorker::PartProgress { .. }),
                 ) => {
-                    if !matches!(m, FromWorker::PartProgress { .. }) {
+                    if share_id(&m).is_some() && share_id(&m) == run.get() {
                         run.set(None);
                     }
                     pool_inbox.borrow_mut().push(m);
@@ -444,6 +446,11 @@ impl WebBackend {
                 self.helpers[k] = self.spawn_helper();
             }
         }
+        // A helper the browser would not start: the job runs on the worker alone.
+        if self.helpers[..parts - 1].iter().any(|h| h.live.is_none()) {
+            log::warn!("job {id}: a pool worker could not start; it runs on one worker");
+            return false;
+        }
         let job = Box::new(request.job.clone());
         for part in 0..parts {
             let message = match &request.job {
@@ -506,6 +513,12 @@ impl WebBackend {
         true
     }
 
+    /// Stops every worker of a shared job that failed (as a cancel does) and starts a fresh
+    /// worker for the next job; the failure itself is already in the inbox.
+    fn abandon_shared(&mut self) {
+        Backend::cancel(self);
+    }
+
     /// Gathers the shares; when all have arrived, the worker assembles the answer.
     fn gather(&mut self) {
         let messages = std::mem::take(&mut *self.pool_inbox.borrow_mut());
@@ -557,7 +570,7 @@ impl WebBackend {
                     id: shared.id,
                     outcome: Box::new(Err(e)),
                 });
-                self.shared = None;
+                self.abandon_shared();
             }
         }
         let complete = self.shared.as_ref().is_some_and(|s| s.arrived == s.parts);
@@ -579,6 +592,14 @@ impl WebBackend {
                 }),
             }
         }
+    }
+}
+
+/// The job a finished share belongs to (None for progress and other messages).
+fn share_id(m: &FromWorker) -> Option<u64> {
+    match m {
+        FromWorker::CurvePart { id, .. } | FromWorker::SimulationPart { id, .. } => Some(*id),
+        _ => None,
     }
 }
 
@@ -629,6 +650,17 @@ impl Backend for WebBackend {
 
     fn drain(&mut self) -> Vec<RunnerEvent> {
         self.gather();
+        // A worker of a shared job failed (it died, panicked or could not post): the job is
+        // over, so the others stop too instead of computing shares nobody will read.
+        let failed = self.shared.as_ref().is_some_and(|s| {
+            self.inbox
+                .borrow()
+                .iter()
+                .any(|e| matches!(e, RunnerEvent::Failed { id, .. } if *id == s.id))
+        });
+        if failed {
+            self.abandon_shared();
+        }
         self.flush();
         self.flush_helpers();
         std::mem::take(&mut *self.inbox.borrow_mut())

@@ -65,6 +65,9 @@ struct Objective<'a> {
     n: usize,
     p: usize,
     evaluations: usize,
+    /// The current search's budget: a Poisson gradient that falls back to differences does
+    /// so only within it.
+    limit: usize,
     /// A rate above this is deadbeat (periodic): the search stops there.
     cap: f64,
 }
@@ -128,9 +131,14 @@ impl Objective<'_> {
             let (q, w) = split(theta, self.n, self.p);
             match poisson_rate_gradient(self.design, &q, &w, rate) {
                 Ok(Some((r, dq, dw))) => return Ok((r, join(&dq, &dw))),
-                // No simple Perron eigenvalue, or a flow that overflowed: differences below.
+                // No simple Perron eigenvalue, or a flow that overflowed: differences below,
+                // when the budget affords them (else no rate is known here within the budget,
+                // which the search treats as a failed step: it never overruns its budget).
                 Ok(None) | Err(CoreError::Numerical(_)) => {}
                 Err(e) => return Err(e),
+            }
+            if self.evaluations + 2 * theta.len() + 1 > self.limit {
+                return Ok((f64::NEG_INFINITY, DVector::zeros(theta.len())));
             }
         }
         let r = self.rate(theta)?;
@@ -293,6 +301,7 @@ fn local_search(
     let dim = start.len();
     let mut x = start;
     project(&mut x, bound);
+    obj.limit = budget;
     if !obj.affords(budget) {
         return Ok((x, f64::NEG_INFINITY, 0, f64::INFINITY));
     }
@@ -442,6 +451,7 @@ pub fn optimize_observer(
         n,
         p,
         evaluations: 0,
+        limit: usize::MAX,
         cap,
     };
     let theta0 = join(q0, w0);

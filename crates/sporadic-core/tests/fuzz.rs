@@ -420,7 +420,12 @@ fn run_case(t: &mut Tally, seed: u64, searches: bool) -> String {
                     .push(format!("seed {seed}: simulate: 1 and 2 threads differ"));
             }
             // The browser's pool: three shares of the batches assemble to the same answer.
-            if g.chance(0.25) && pooled_simulation(&sim(1), 3) != Ok(JobOutput::Simulation(a)) {
+            // Compared as JSON text, so that −0 and +0 differ too.
+            let text = |o: &JobOutput| serde_json::to_string(o).unwrap_or_default();
+            if g.chance(0.25)
+                && pooled_simulation(&sim(1), 3).map(|o| text(&o))
+                    != Ok(text(&JobOutput::Simulation(a)))
+            {
                 t.findings.push(format!(
                     "seed {seed}: simulate: a pool of 3 differs from one worker"
                 ));

@@ -427,8 +427,9 @@ impl WebBackend {
     fn share(&mut self, id: u64, request: &Request) -> bool {
         let parts = match &request.job {
             Job::Curve { points, .. } => pool_size().min(*points),
-            job @ Job::Simulate { .. } => sporadic_core::job::simulation_batches(job)
-                .map_or(1, |batches| pool_size().min(batches)),
+            job @ Job::Simulate { .. } => {
+                pool_size().min(sporadic_core::job::simulation_shares(job))
+            }
             _ => 1,
         };
         if parts < 2 {

@@ -212,16 +212,17 @@ function notBlank(file, label) {
   ok(`Example 1's curve: 1 worker ${one.ms} ms, 2 workers ${pool.ms} ms, the same ${pool.bytes} bytes (fnv ${pool.fnv})`);
 }
 
-// 7. The same Monte-Carlo on one worker and on a pool of two (its batches shared): the same bytes.
+// 7. The same Monte-Carlo on one worker and on a pool of two (its batches shared): the same
+// bytes. 2000 paths: smaller runs (below 10⁶ path-steps) are not shared.
 {
-  const one = await monteCarloRun(browser, base, "example1", 1, 400);
-  const pool = await monteCarloRun(browser, base, "example1", 2, 400);
+  const one = await monteCarloRun(browser, base, "example1", 1, 2000);
+  const pool = await monteCarloRun(browser, base, "example1", 2, 2000);
   if (one.error || pool.error) fail(`Monte-Carlo: ${one.error ?? pool.error}`);
   if (pool.pool !== 2) fail(`the Monte-Carlo ran on ${pool.pool} workers, not 2`);
   if (!one.fnv || one.fnv !== pool.fnv || one.bytes !== pool.bytes) {
     fail(`the pool's Monte-Carlo differs: ${one.bytes} bytes fnv ${one.fnv} vs ${pool.bytes} bytes fnv ${pool.fnv}`);
   }
-  ok(`Example 1's Monte-Carlo (400 paths): 1 worker ${one.ms} ms, 2 workers ${pool.ms} ms, the same ${pool.bytes} bytes (fnv ${pool.fnv})`);
+  ok(`Example 1's Monte-Carlo (2000 paths): 1 worker ${one.ms} ms, 2 workers ${pool.ms} ms, the same ${pool.bytes} bytes (fnv ${pool.fnv})`);
 }
 
 await browser.close();

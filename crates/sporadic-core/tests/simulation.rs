@@ -225,6 +225,28 @@ fn a_monte_carlo_shared_by_any_pool_is_the_whole_run_bit_for_bit() {
     assert_eq!(e.kind(), sporadic_core::ErrorKind::Internal, "{e}");
 }
 
+/// A pool shares only a Monte-Carlo large enough to repay it: Example 1's default (200 paths ×
+/// 2 001 grid points) runs on one worker, 2 000 paths on up to 63 (its batches).
+#[test]
+fn only_a_large_monte_carlo_is_worth_sharing() {
+    use sporadic_core::job::{Job, simulation_shares};
+    let job = |paths| Job::Simulate {
+        scenario: scenario(EXAMPLE1),
+        overrides: SimulationOverrides {
+            paths,
+            ..Default::default()
+        },
+    };
+    assert_eq!(simulation_shares(&job(None)), 1);
+    assert_eq!(simulation_shares(&job(Some(2000))), 63);
+    // Not a Monte-Carlo, or one that does not validate: one worker.
+    assert_eq!(simulation_shares(&job(Some(0))), 1);
+    let check = Job::Check {
+        scenario: scenario(EXAMPLE1),
+    };
+    assert_eq!(simulation_shares(&check), 1);
+}
+
 #[test]
 fn processes_outside_the_theory_have_no_exact_outputs_and_say_so() {
     let s = scenario(EXAMPLE1_PUBLISHED);

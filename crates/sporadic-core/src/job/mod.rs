@@ -332,14 +332,27 @@ pub fn simulation_share(
     simulate::simulate_share(&job.model()?, threads, part, parts, cancel, progress)
 }
 
-/// How many batches of paths a `simulate` job runs (the most workers that can share it);
-/// None for another job or a scenario that does not validate (one worker then reports why).
-pub fn simulation_batches(job: &Job) -> Option<usize> {
+/// Path-steps below which sharing a Monte-Carlo between workers does not repay the pool's
+/// set-up (each share prepares the observer and the events, and ships its e_p): measured in
+/// the browser, 400 paths × 2 001 grid points ran slower on two workers than on one
+/// (625 vs 391 ms), 2 000 × 2 001 ran 1.77× faster.
+pub const MIN_SHARED_PATH_STEPS: usize = 1_000_000;
+
+/// How many workers a `simulate` job is worth sharing between: its number of batches of
+/// paths, or 1 when it is smaller than [`MIN_SHARED_PATH_STEPS`], is another job, or does not
+/// validate (one worker then reports why).
+pub fn simulation_shares(job: &Job) -> usize {
     let Job::Simulate { .. } = job else {
-        return None;
+        return 1;
     };
-    let model = job.model().ok()?;
-    Some(crate::engine::batch_count(model.simulation.paths))
+    let Ok(model) = job.model() else {
+        return 1;
+    };
+    let run = &model.simulation;
+    if run.paths.saturating_mul(run.steps + 1) < MIN_SHARED_PATH_STEPS {
+        return 1;
+    }
+    crate::engine::batch_count(run.paths)
 }
 
 /// The answer of a `simulate` job from shares that cover all its batches, in any order.

@@ -403,6 +403,16 @@ mod tests {
         }
     }
 
+    /// The encoded outcome of the `Done` among a worker's messages.
+    fn done(sent: Vec<FromWorker>) -> Vec<u8> {
+        sent.into_iter()
+            .find_map(|m| match m {
+                FromWorker::Done { outcome, .. } => encode(&outcome).ok(),
+                _ => None,
+            })
+            .expect("an answer")
+    }
+
     /// A curve shared between workers (any partition, through the worker encoding) is the
     /// same answer, byte for byte, as the curve run by one worker.
     #[test]
@@ -416,14 +426,6 @@ mod tests {
             points: 7,
             threads: Some(1),
             optimized: false,
-        };
-        let done = |sent: Vec<FromWorker>| {
-            sent.into_iter()
-                .find_map(|m| match m {
-                    FromWorker::Done { outcome, .. } => encode(&outcome).ok(),
-                    _ => None,
-                })
-                .expect("an answer")
         };
         let mut one = Vec::new();
         serve(1, &job, &CancelToken::new(), &mut |m| one.push(m));
@@ -479,14 +481,6 @@ mod tests {
         let request = Request {
             job: job.clone(),
             display: Some(50),
-        };
-        let done = |sent: Vec<FromWorker>| {
-            sent.into_iter()
-                .find_map(|m| match m {
-                    FromWorker::Done { outcome, .. } => encode(&outcome).ok(),
-                    _ => None,
-                })
-                .expect("an answer")
         };
         let mut one_worker = WorkerState::default();
         let mut one = Vec::new();

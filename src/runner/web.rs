@@ -155,12 +155,7 @@ impl WebBackend {
                     | FromWorker::SimulationPart { .. }
                     | FromWorker::PartProgress { .. }),
                 ) => {
-                    // Only the job it is running: a late share of an abandoned job must not
-                    // clear the next job's.
-                    if share_id(&m).is_some() && share_id(&m) == running.get() {
-                        running.set(None);
-                    }
-                    pool_inbox.borrow_mut().push(m);
+                    to_pool(m, &running, &pool_inbox);
                     None
                 }
                 Ok(FromWorker::Ready) => {
@@ -337,12 +332,7 @@ impl WebBackend {
                     m @ (FromWorker::CurvePart { .. }
                     | FromWorker::SimulationPart { .. }
                     | FromWorker::PartProgress { .. }),
-                ) => {
-                    if share_id(&m).is_some() && share_id(&m) == run.get() {
-                        run.set(None);
-                    }
-                    pool_inbox.borrow_mut().push(m);
-                }
+                ) => to_pool(m, &run, &pool_inbox),
                 Ok(FromWorker::Error { id, message }) => {
                     if let Some(id) = id.or_else(|| run.take()) {
                         inbox.borrow_mut().push(RunnerEvent::Failed { id, message });
@@ -596,12 +586,18 @@ impl WebBackend {
     }
 }
 
-/// The job a finished share belongs to (None for progress and other messages).
-fn share_id(m: &FromWorker) -> Option<u64> {
-    match m {
+/// A share or its progress, from the worker or a helper, for [`WebBackend::gather`]. A
+/// finished share ends the sender's running job only when it is that job's: a late share of
+/// an abandoned job must not clear the next job's.
+fn to_pool(m: FromWorker, running: &Cell<Option<u64>>, pool_inbox: &RefCell<Vec<FromWorker>>) {
+    let finished = match &m {
         FromWorker::CurvePart { id, .. } | FromWorker::SimulationPart { id, .. } => Some(*id),
         _ => None,
+    };
+    if finished.is_some() && finished == running.get() {
+        running.set(None);
     }
+    pool_inbox.borrow_mut().push(m);
 }
 
 /// FNV-1a of an answer's bytes: the log line that lets a test compare answers across pools.

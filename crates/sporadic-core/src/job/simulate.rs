@@ -12,7 +12,7 @@ use crate::engine::statistics::{
     GapHistogram, PathStatistics, first_non_finite, first_non_finite_row, gap_histogram, statistics,
 };
 use crate::engine::{
-    DisplayedPath, EngineOutput, EngineRequest, EngineShare, batch_count, merge_shares, run_engine,
+    DisplayedPath, EngineOutput, EngineRequest, EngineShare, batch_count, merge_shares,
     run_engine_share,
 };
 use crate::error::{CoreError, Result};
@@ -384,6 +384,48 @@ fn share_batches(paths: usize, part: usize, parts: usize) -> std::ops::Range<usi
     batches * part / parts..batches * (part + 1) / parts
 }
 
+impl Prepared {
+    /// Runs the batches `batches` of the observer's loop and of the baseline's.
+    fn run_share(
+        &self,
+        run: &SimulationSettings,
+        batches: std::ops::Range<usize>,
+        cancel: &CancelToken,
+        progress: &mut dyn FnMut(Progress),
+    ) -> Result<SimulationShare> {
+        let share = |req: &EngineRequest<'_>, label, progress: &mut dyn FnMut(Progress)| {
+            run_engine_share(req, batches.clone(), self.threads, cancel, progress, label)
+        };
+        let observer = share(&self.observer_request(run), "hybrid observer", progress)?;
+        let baseline = match self.baseline_request(run) {
+            Some(req) => Some(share(&req, "zero-order hold", progress)?),
+            None => None,
+        };
+        Ok(SimulationShare { observer, baseline })
+    }
+
+    /// The report from shares that cover every batch: merged in batch order, then finished.
+    fn assemble(&self, model: &Model, shares: Vec<SimulationShare>) -> Result<SimulationReport> {
+        let run = &model.simulation;
+        let (observer, baseline): (Vec<_>, Vec<_>) =
+            shares.into_iter().map(|s| (s.observer, s.baseline)).unzip();
+        let observed = merge_shares(&self.observer_request(run), observer)?;
+        let baseline = match self.baseline_request(run) {
+            Some(req) => {
+                let shares = baseline
+                    .into_iter()
+                    .collect::<Option<Vec<_>>>()
+                    .ok_or_else(|| {
+                        CoreError::Internal("a share of the Monte-Carlo has no baseline".into())
+                    })?;
+                Some(merge_shares(&req, shares)?)
+            }
+            None => None,
+        };
+        finish(model, self, observed, baseline)
+    }
+}
+
 /// Runs share `part` of `parts` of the Monte-Carlo of a validated model.
 pub(super) fn simulate_share(
     model: &Model,
@@ -394,29 +436,8 @@ pub(super) fn simulate_share(
     progress: &mut dyn FnMut(Progress),
 ) -> Result<SimulationShare> {
     let run = &model.simulation;
-    let batches = share_batches(run.paths, part, parts);
     let prepared = Prepared::new(model, threads, progress)?;
-    let threads = prepared.threads;
-    let observer = run_engine_share(
-        &prepared.observer_request(run),
-        batches.clone(),
-        threads,
-        cancel,
-        progress,
-        "hybrid observer",
-    )?;
-    let baseline = match prepared.baseline_request(run) {
-        Some(req) => Some(run_engine_share(
-            &req,
-            batches,
-            threads,
-            cancel,
-            progress,
-            "zero-order hold",
-        )?),
-        None => None,
-    };
-    Ok(SimulationShare { observer, baseline })
+    prepared.run_share(run, share_batches(run.paths, part, parts), cancel, progress)
 }
 
 /// The Monte-Carlo's answer from shares that cover all its batches (the pool's last step).
@@ -428,27 +449,11 @@ pub(super) fn assemble(
     progress: &mut dyn FnMut(Progress),
 ) -> Result<SimulationReport> {
     cancel.check()?;
-    let run = &model.simulation;
-    let prepared = Prepared::new(model, threads, progress)?;
-    let (observer, baseline): (Vec<_>, Vec<_>) =
-        shares.into_iter().map(|s| (s.observer, s.baseline)).unzip();
-    let observed = merge_shares(&prepared.observer_request(run), observer)?;
-    let baseline = match prepared.baseline_request(run) {
-        Some(req) => {
-            let shares = baseline
-                .into_iter()
-                .collect::<Option<Vec<_>>>()
-                .ok_or_else(|| {
-                    CoreError::Internal("a share of the Monte-Carlo has no baseline".into())
-                })?;
-            Some(merge_shares(&req, shares)?)
-        }
-        None => None,
-    };
-    finish(model, &prepared, observed, baseline)
+    Prepared::new(model, threads, progress)?.assemble(model, shares)
 }
 
-/// Runs the Monte-Carlo of a validated model on `threads` threads (all cores when None).
+/// Runs the Monte-Carlo of a validated model on `threads` threads (all cores when None): one
+/// share of every batch, assembled as a pool's shares are.
 pub(super) fn simulate(
     model: &Model,
     threads: Option<usize>,
@@ -457,25 +462,9 @@ pub(super) fn simulate(
 ) -> Result<SimulationReport> {
     let run = &model.simulation;
     let prepared = Prepared::new(model, threads, progress)?;
-    let threads = prepared.threads;
-    let observed = run_engine(
-        &prepared.observer_request(run),
-        threads,
-        cancel,
-        progress,
-        "hybrid observer",
-    )?;
-    let baseline = match prepared.baseline_request(run) {
-        Some(req) => Some(run_engine(
-            &req,
-            threads,
-            cancel,
-            progress,
-            "zero-order hold",
-        )?),
-        None => None,
-    };
-    finish(model, &prepared, observed, baseline)
+    let all = 0..batch_count(run.paths);
+    let share = prepared.run_share(run, all, cancel, progress)?;
+    prepared.assemble(model, vec![share])
 }
 
 /// Statistics, exact moments, divergence and notes of a run whose paths have run.

@@ -259,7 +259,7 @@ pub struct LmiAttempt {
 pub const P_MIN_ACCEPTED: f64 = 0.5;
 
 /// How the homogeneous LMI is made well posed; shown with every result.
-pub const NORMALIZATION: &str = "P1 ⪰ I, P2 ⪰ I (fixes the scale of the homogeneous LMI); LMI(23) ⪯ −ε·I (strictness margin ε); no objective (feasibility: the interior-point method returns a well-centred point)";
+pub const NORMALIZATION: &str = "P1 ⪰ I, P2 ⪰ I (fixes the scale of the homogeneous LMI); LMI(23) ⪯ −ε·I (strictness margin ε); no objective (feasibility: the interior-point method returns a well-centred point); searches pose it in the coordinates of their last certified point (P' ⪰ I there) and check every point in the design's";
 
 /// LMI (23) for one design, assembled once: its γ- and λ-dependent parts are kept apart, so
 /// every solve in a bisection or a curve only recombines evaluated columns.
@@ -276,21 +276,31 @@ pub struct ObserverLmi {
     lambda_part: AffineSymMap,
     p1_minus_identity: AffineSymMap,
     p2_minus_identity: AffineSymMap,
+    /// The coordinates (T1, T2) the SDP is posed in, when not the design's own
+    /// ([`Self::in_coordinates`]); `extended` and `h2` stay the design's, for the check.
+    frame: Option<(DMatrix<f64>, DMatrix<f64>)>,
     /// max Re eig 𝔄.
     pub extended_abscissa: f64,
 }
 
 impl ObserverLmi {
     pub fn new(design: &crate::design::Design) -> Self {
+        Self::of_matrices(
+            design.extended.clone(),
+            design.h2.clone(),
+            design.extended_abscissa,
+        )
+    }
+
+    /// LMI (23) for (𝔄, H2) = (`extended`, `h2`).
+    fn of_matrices(extended: DMatrix<f64>, h2: DMatrix<f64>, extended_abscissa: f64) -> Self {
         let layout = Layout {
-            n: design.n,
-            p: design.dims.outputs,
+            n: extended.nrows(),
+            p: h2.nrows(),
         };
         let (n, p) = (layout.n, layout.p);
         let d = n + p;
         let nv = layout.len();
-        let extended = design.extended.clone();
-        let h2 = design.h2.clone();
         let zero = DMatrix::zeros(d, d);
         let base = AffineSymMap::from_linear(d, nv, &zero, |x| {
             lmi_block(&extended, &h2, &layout.unpack(x), 0.0, 0.0)
@@ -317,7 +327,64 @@ impl ObserverLmi {
             lambda_part,
             p1_minus_identity,
             p2_minus_identity,
-            extended_abscissa: design.extended_abscissa,
+            frame: None,
+            extended_abscissa,
+        }
+    }
+
+    /// LMI (23) in the coordinates χ̃₁' = T1 χ̃₁, χ̃₂' = T2 χ̃₂ (docs/math.md §6): the same LMI
+    /// for (T1 𝔄 T1⁻¹, T2 H2 T1⁻¹), whose unknowns map back by
+    /// P1 = T1ᵀ P1' T1, P2 = T2ᵀ P2' T2, Q̄ = T1ᵀ Q̄' T2, R̄ = T2ᵀ R̄' T2 (a congruence of the
+    /// LMI by diag(T1, T2), so feasibility is the same). None when T1 or T2 is singular.
+    fn in_coordinates(&self, t1: DMatrix<f64>, t2: DMatrix<f64>) -> Option<Self> {
+        let t1_inv = t1.clone().try_inverse()?;
+        let extended = &t1 * &self.extended * &t1_inv;
+        let h2 = &t2 * &self.h2 * &t1_inv;
+        if extended.iter().chain(h2.iter()).any(|v| !v.is_finite()) {
+            return None;
+        }
+        let posed = Self::of_matrices(extended, h2, self.extended_abscissa);
+        Some(Self {
+            extended: self.extended.clone(),
+            h2: self.h2.clone(),
+            frame: Some((t1, t2)),
+            ..posed
+        })
+    }
+
+    /// This LMI posed in the coordinates in which a certified point (P1, P2) is the identity:
+    /// T1ᵀT1 = P1/s and T2ᵀT2 = P2/s (Cholesky), s the least eigenvalue of diag(P1, P2). Near
+    /// the boundary of the feasible set the certified P are badly conditioned (cond 10⁷ for
+    /// `two-output`) and the solver stalls in the design's coordinates; in these, the
+    /// normalization P' ⪰ I is centred on a known solution (P ⪰ P_certified/s), the SDP is
+    /// well scaled, and its points still map to the design's coordinates, where they are
+    /// checked. Measured on `two-output`, γ = 0.1: λ = 1.41 and 1.42 certify in 9–10
+    /// iterations from the frame of λ = 1.43, where the design's coordinates stall.
+    pub(crate) fn in_coordinates_of(&self, certified: &LmiUnknowns) -> Option<Self> {
+        let p_min = symmetric_eigenvalues(&certified.p1)
+            .ok()?
+            .into_iter()
+            .chain(symmetric_eigenvalues(&certified.p2).ok()?)
+            .reduce(f64::min)?;
+        if !(p_min > 0.0 && p_min.is_finite()) {
+            return None;
+        }
+        let factor = |p: &DMatrix<f64>| Some((p / p_min).cholesky()?.l().transpose());
+        self.in_coordinates(factor(&certified.p1)?, factor(&certified.p2)?)
+    }
+
+    /// The unknowns of a solver's point, in the design's coordinates.
+    fn unknowns_of(&self, x: &[f64]) -> LmiUnknowns {
+        let u = self.layout.unpack(x);
+        let Some((t1, t2)) = &self.frame else {
+            return u;
+        };
+        let (t1t, t2t) = (t1.transpose(), t2.transpose());
+        LmiUnknowns {
+            p1: &t1t * &u.p1 * t1,
+            p2: &t2t * &u.p2 * t2,
+            q_bar: &t1t * &u.q_bar * t2,
+            r_bar: &t2t * &u.r_bar * t2,
         }
     }
 
@@ -372,7 +439,7 @@ impl ObserverLmi {
                 solver: solution.report,
             });
         }
-        let unknowns = self.layout.unpack(&solution.x);
+        let unknowns = self.unknowns_of(&solution.x);
         self.check_point(unknowns, solution.report, rate, decay, margin)
     }
 
@@ -429,7 +496,7 @@ impl ObserverLmi {
                 None,
             ));
         }
-        let unknowns = self.layout.unpack(&solution.x[..nv - 1]);
+        let unknowns = self.unknowns_of(&solution.x[..nv - 1]);
         let attempt = self.check_point(unknowns, solution.report, rate, decay, margin)?;
         Ok((attempt, t))
     }
@@ -524,4 +591,77 @@ impl ObserverLmi {
 pub fn solve_weight(dimension: usize) -> f64 {
     let d = dimension as f64;
     ((d / 9.0).powi(4) * (d / 20.0).powf(2.7).max(1.0)).max(1.0)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::scenario::Scenario;
+
+    fn lmi_of(text: &str) -> (ObserverLmi, f64) {
+        let (_, m) = Scenario::from_json(text).expect("preset");
+        let design = crate::design::design(&m).expect("design");
+        (ObserverLmi::new(&design), m.margin)
+    }
+
+    /// A deterministic, well-conditioned "random" matrix.
+    fn matrix(rows: usize, cols: usize, seed: u64) -> DMatrix<f64> {
+        let mut x = seed.wrapping_mul(0x9E37_79B9_7F4A_7C15) | 1;
+        DMatrix::from_fn(rows, cols, |i, j| {
+            x ^= x << 13;
+            x ^= x >> 7;
+            x ^= x << 17;
+            let r = (x >> 11) as f64 / (1u64 << 53) as f64 - 0.5;
+            r + if i == j { 2.0 } else { 0.0 }
+        })
+    }
+
+    #[test]
+    fn a_point_posed_in_other_coordinates_maps_back_by_the_congruence_of_lmi_23() {
+        let (lmi, _) = lmi_of(include_str!("../../../assets/presets/two-output.json"));
+        let (n, p) = (lmi.layout.n, lmi.layout.p);
+        let (t1, t2) = (matrix(n, n, 1), matrix(p, p, 2));
+        let posed = lmi
+            .in_coordinates(t1.clone(), t2.clone())
+            .expect("invertible");
+        let x: Vec<f64> = matrix(lmi.layout.len(), 1, 3).iter().copied().collect();
+        let (rate, decay) = (SamplingRate(1.7), DecayRate(0.1));
+        let posed_lmi = observer_lmi_matrix(
+            &(&t1 * &lmi.extended * t1.clone().try_inverse().expect("inverse")),
+            &(&t2 * &lmi.h2 * t1.clone().try_inverse().expect("inverse")),
+            &posed.layout.unpack(&x),
+            rate,
+            decay,
+        );
+        let design_lmi =
+            observer_lmi_matrix(&lmi.extended, &lmi.h2, &posed.unknowns_of(&x), rate, decay);
+        let t = crate::linalg::block_diag(&[&t1, &t2]);
+        let congruent = t.transpose() * posed_lmi * &t;
+        let err = (&design_lmi - &congruent).abs().max();
+        assert!(
+            err <= 1e-9 * design_lmi.abs().max(),
+            "LMI(mapped point) − Tᵀ LMI'(point) T = {err:e}"
+        );
+    }
+
+    #[test]
+    fn posed_in_a_certified_points_coordinates_two_output_certifies_where_its_own_stall() {
+        let (lmi, margin) = lmi_of(include_str!("../../../assets/presets/two-output.json"));
+        let decay = DecayRate(0.1);
+        let above = lmi
+            .solve(SamplingRate(1.43), decay, margin)
+            .expect("solves");
+        assert!(above.certified, "{:?}", above.solver.status);
+        let posed = lmi
+            .in_coordinates_of(above.unknowns.as_ref().expect("point"))
+            .expect("a frame");
+        let near = SamplingRate(1.41);
+        let own = lmi.solve(near, decay, margin).expect("solves");
+        let framed = posed.solve(near, decay, margin).expect("solves");
+        assert!(!own.certified, "the design's coordinates stall here");
+        assert!(framed.certified, "{:?}", framed.solver.status);
+        // The check ran in the design's coordinates: P ⪰ I and the margin hold there.
+        let c = framed.certificate.expect("checked");
+        assert!(c.p_min_eigenvalue >= P_MIN_ACCEPTED && c.lmi_max_eigenvalue <= -0.5 * margin);
+    }
 }

@@ -115,7 +115,55 @@ pub fn synthesize_observer(
 ) -> Result<(SynthesisReport, Option<Observer>)> {
     let lmi = ObserverLmi::new(design);
     let attempt = lmi.solve(rate, decay, margin)?;
+    let attempt = if attempt.certified
+        || attempt.solver.status == crate::sdp::SolverStatus::PrimalInfeasible
+    {
+        attempt
+    } else {
+        approach_from_above(&lmi, rate, decay, margin)?.unwrap_or(attempt)
+    };
     report(design, attempt, rate, decay, margin)
+}
+
+/// Solves of LMI (23) that [`approach_from_above`] may spend.
+const APPROACH_SOLVES: f64 = 8.0;
+
+/// A certified point at (λ, γ) when the design's coordinates gave none (a stalled or
+/// reduced-accuracy solve, as near λ_min, where the certified P are badly conditioned):
+/// a certified point at λ·(1 + δ), δ = 1 %, 4 %, 16 %, then λ posed in its coordinates,
+/// halving the gap while λ itself does not certify — as the searches approach their
+/// boundary, so `synth` at a search's λ_min certifies as the search did. At most
+/// [`APPROACH_SOLVES`] solves; None when they certify nothing at λ.
+fn approach_from_above(
+    lmi: &ObserverLmi,
+    rate: SamplingRate,
+    decay: DecayRate,
+    margin: f64,
+) -> Result<Option<LmiAttempt>> {
+    let cancel = CancelToken::new();
+    let mut prober = Prober::new(lmi, margin, &cancel, APPROACH_SOLVES * lmi.solve_weight());
+    let mut above = None;
+    for delta in [0.01, 0.04, 0.16] {
+        let r = rate.get() * (1.0 + delta);
+        if prober.probe(SamplingRate(r), decay)?.verdict == Verdict::Certified {
+            above = Some(r);
+            break;
+        }
+    }
+    let Some(mut above) = above else {
+        return Ok(None);
+    };
+    while !prober.exhausted {
+        let probe = prober.probe(rate, decay)?;
+        if probe.verdict == Verdict::Certified {
+            return Ok(Some(probe.attempt));
+        }
+        let middle = 0.5 * (rate.get() + above);
+        if prober.probe(SamplingRate(middle), decay)?.verdict == Verdict::Certified {
+            above = middle;
+        }
+    }
+    Ok(None)
 }
 
 /// What one probe of a search established about LMI (23) at a point (λ, γ).
@@ -171,7 +219,20 @@ struct Prober<'a> {
     remaining: u64,
     /// The budget ran out: every further probe is unknown without a solve.
     exhausted: bool,
+    /// LMI (23) posed in the coordinates of the last certified point
+    /// ([`ObserverLmi::in_coordinates_of`]): near the boundary, where the certified P are
+    /// badly conditioned, the solver stalls in the design's coordinates and converges in
+    /// these. Points are checked in the design's coordinates either way.
+    frame: Option<ObserverLmi>,
+    /// Probes of this search whose every retry failed too. From [`FRUITLESS_RETRIES`] on,
+    /// a failed solve is unknown at once: in a band where the solver fails it fails with
+    /// every setting (`two-output`, γ = 0.1: none of 13 such probes got a verdict from 26
+    /// retries), and the retries, which run longest, were most of the search's time.
+    fruitless: usize,
 }
+
+/// After this many probes whose retries all failed, a search stops retrying.
+const FRUITLESS_RETRIES: usize = 2;
 
 /// Interior-point iterations of a typical solve of LMI (23) (12–16 on the presets): the unit
 /// of a search's budget is one solve of this many iterations.
@@ -194,7 +255,19 @@ impl<'a> Prober<'a> {
             steps: Vec::new(),
             remaining: ((work / lmi.solve_weight()).floor().max(1.0) as u64) * TYPICAL_ITERATIONS,
             exhausted: false,
+            frame: None,
+            fruitless: 0,
         }
+    }
+
+    /// The LMI as the next solve poses it.
+    fn posed(&self) -> &ObserverLmi {
+        self.frame.as_ref().unwrap_or(self.lmi)
+    }
+
+    /// Whether a failed solve is still worth retrying in this search, and affordable.
+    fn retry(&mut self) -> bool {
+        self.fruitless < FRUITLESS_RETRIES && self.take()
     }
 
     /// Whether the budget allows another solve (it is charged after, by [`Self::spend`]).
@@ -241,17 +314,27 @@ impl<'a> Prober<'a> {
             });
         }
         let mut retries = 0;
-        let mut probe = self.feasibility(rate, decay, &Default::default(), self.margin)?;
+        let mut probe = self.feasibility(self.posed(), rate, decay, &Default::default())?;
         self.spend(&probe.attempt.solver);
+        // Posed in a certified point's coordinates, the SDP converges where the design's
+        // stall on the feasible side, but below the boundary it may fail where the design's
+        // coordinates prove infeasibility: those are tried next, and count either way.
+        if probe.verdict == Verdict::Unknown && self.frame.is_some() && self.retry() {
+            retries += 1;
+            probe = self.feasibility(self.lmi, rate, decay, &Default::default())?;
+            self.spend(&probe.attempt.solver);
+        }
         // The retries of a failed solve. Near the boundary the feasibility SDP often stalls
         // (no progress): the same LMI as a bounded optimization (largest margin under a
         // trace cap) is always feasible and rarely does, but its cap can cut off designs
         // with a huge P, so it may certify and never refutes. Then other solver settings
         // (clarabel's equilibration off, more iterations), whose answer counts either way.
-        if probe.verdict == Verdict::Unknown && self.take() {
+        if probe.verdict == Verdict::Unknown && self.retry() {
             retries += 1;
             let cap = 1e7 * (self.lmi.dimension() as f64);
-            let (attempt, _) = self.lmi.solve_max_margin(rate, decay, self.margin, cap)?;
+            let (attempt, _) = self
+                .posed()
+                .solve_max_margin(rate, decay, self.margin, cap)?;
             self.spend(&attempt.solver);
             if attempt.certified {
                 probe = Probe {
@@ -261,15 +344,24 @@ impl<'a> Prober<'a> {
                 };
             }
         }
-        if probe.verdict == Verdict::Unknown && self.take() {
+        if probe.verdict == Verdict::Unknown && self.retry() {
             retries += 1;
             let options = crate::sdp::SolverOptions {
                 equilibrate: false,
                 max_iter: 400,
                 ..Default::default()
             };
-            probe = self.feasibility(rate, decay, &options, self.margin)?;
+            probe = self.feasibility(self.posed(), rate, decay, &options)?;
             self.spend(&probe.attempt.solver);
+        }
+        if retries > 0 && probe.verdict == Verdict::Unknown {
+            self.fruitless += 1;
+        }
+        if probe.verdict == Verdict::Certified
+            && let Some(u) = &probe.attempt.unknowns
+            && let Some(frame) = self.lmi.in_coordinates_of(u)
+        {
+            self.frame = Some(frame);
         }
         self.steps.push(BisectionStep {
             sampling_rate: rate.get(),
@@ -282,18 +374,19 @@ impl<'a> Prober<'a> {
         Ok(probe)
     }
 
+    /// One feasibility solve of `lmi` (the design's or the posed one) at the search's margin.
     fn feasibility(
         &self,
+        lmi: &ObserverLmi,
         rate: SamplingRate,
         decay: DecayRate,
         options: &crate::sdp::SolverOptions,
-        margin: f64,
     ) -> Result<Probe> {
-        let attempt = self.lmi.solve_with(rate, decay, margin, options)?;
+        let attempt = lmi.solve_with(rate, decay, self.margin, options)?;
         Ok(Probe {
             verdict: Verdict::of(&attempt),
             attempt,
-            margin,
+            margin: self.margin,
         })
     }
 }

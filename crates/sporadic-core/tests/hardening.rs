@@ -287,6 +287,21 @@ fn min_rate_is_the_smallest_certified_lambda_and_synth_one_percent_below_does_no
 }
 
 #[test]
+fn synth_at_a_searchs_lambda_min_certifies_as_the_search_did() {
+    // two-output at γ = 0.1: its λ_min is certified in the coordinates of a point above it;
+    // in the design's own coordinates the solver stalls there, and synth used to say
+    // "not feasible" at the λ the search had just certified.
+    let (m, d) = prepared(common::TWO_OUTPUT_PRESET);
+    let gamma = DecayRate(0.1);
+    let r = min_rate(&d, gamma, m.margin, &CancelToken::new()).expect("runs");
+    let lam = r.sampling_rate_min.expect("reachable");
+    let at = synthesize(&d, SamplingRate(lam), gamma, m.margin).expect("runs");
+    assert!(at.feasible && at.verified, "synth at λ_min = {lam}");
+    let below = synthesize(&d, SamplingRate(0.99 * lam), gamma, m.margin).expect("runs");
+    assert!(!below.feasible, "synth certifies 1 % below λ_min = {lam}");
+}
+
+#[test]
 fn the_curve_never_decreases_and_its_repairs_are_certified() {
     let (m, d) = prepared(EXAMPLE1);
     let grid = sporadic_core::synthesis::DecayGrid {

@@ -359,7 +359,7 @@ impl ObserverLmi {
     /// normalization P' ⪰ I is centred on a known solution (P ⪰ P_certified/s), the SDP is
     /// well scaled, and its points still map to the design's coordinates, where they are
     /// checked. Measured on `two-output`, γ = 0.1: λ = 1.41 and 1.42 certify in 9–10
-    /// iterations from the frame of λ = 1.43, where the design's coordinates stall.
+    /// iterations in the coordinates of λ = 1.43's point, where the design's stall.
     pub(crate) fn in_coordinates_of(&self, certified: &LmiUnknowns) -> Option<Self> {
         let p_min = symmetric_eigenvalues(&certified.p1)
             .ok()?
@@ -648,9 +648,7 @@ mod tests {
     fn posed_in_a_certified_points_coordinates_two_output_certifies_where_its_own_stall() {
         let (lmi, margin) = lmi_of(include_str!("../../../assets/presets/two-output.json"));
         let decay = DecayRate(0.1);
-        let above = lmi
-            .solve(SamplingRate(1.43), decay, margin)
-            .expect("solves");
+        let above = lmi.solve(SamplingRate(1.5), decay, margin).expect("solves");
         assert!(above.certified, "{:?}", above.solver.status);
         let posed = lmi
             .in_coordinates_of(above.unknowns.as_ref().expect("point"))

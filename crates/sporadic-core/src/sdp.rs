@@ -186,11 +186,18 @@ pub(crate) struct SolverOptions {
 }
 
 impl Default for SolverOptions {
+    /// clarabel's defaults but for iterative refinement, which is off: every point is checked
+    /// by eigenvalues afterwards, and the refinement's extra KKT solves cost a quarter of a
+    /// solve (Example 1: 6.7 → 4.9 ms at the same 16 iterations). In the searches, which pose
+    /// the LMI in a certified point's coordinates, it bought no verdict (6-point curves of
+    /// four presets: 381 → 369 solves, 11.2 → 9.0 s CPU). In the design's own coordinates
+    /// near the boundary it can (`two-output`, γ = 0.1, λ = 1.43 certifies only with it):
+    /// the searches' last retry turns it back on, and `synth` approaches such a λ from above.
     fn default() -> Self {
         Self {
             chordal_decomposition: true,
             presolve: true,
-            iterative_refinement: true,
+            iterative_refinement: false,
             equilibrate: true,
             max_iter: 200,
         }

@@ -348,6 +348,7 @@ impl<'a> Prober<'a> {
             retries += 1;
             let options = crate::sdp::SolverOptions {
                 equilibrate: false,
+                iterative_refinement: true,
                 max_iter: 400,
                 ..Default::default()
             };

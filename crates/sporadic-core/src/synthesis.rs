@@ -114,34 +114,70 @@ pub fn synthesize_observer(
     margin: f64,
 ) -> Result<(SynthesisReport, Option<Observer>)> {
     let lmi = ObserverLmi::new(design);
-    let attempt = lmi.solve(rate, decay, margin)?;
-    let attempt = if attempt.certified
-        || attempt.solver.status == crate::sdp::SolverStatus::PrimalInfeasible
-    {
-        attempt
-    } else {
-        approach_from_above(&lmi, rate, decay, margin)?.unwrap_or(attempt)
-    };
+    let attempt = synthesis_attempt(&lmi, rate, decay, margin)?.attempt;
     report(design, attempt, rate, decay, margin)
 }
 
+/// What `synth` did at (λ, γ): its attempt and the work it took.
+struct SynthesisAttempt {
+    attempt: LmiAttempt,
+    solves: usize,
+    iterations: u64,
+}
+
+/// What `synth` does at (λ, γ): one solve in the design's coordinates, and when that neither
+/// certifies nor proves infeasibility at full accuracy, [`approach_from_above`]. The searches
+/// end with this very computation 1 % below their answer, so `synth` there never certifies
+/// what the search did not.
+fn synthesis_attempt(
+    lmi: &ObserverLmi,
+    rate: SamplingRate,
+    decay: DecayRate,
+    margin: f64,
+) -> Result<SynthesisAttempt> {
+    let first = lmi.solve(rate, decay, margin)?;
+    let iterations = u64::from(first.solver.iterations.max(1));
+    if first.certified || first.solver.status == crate::sdp::SolverStatus::PrimalInfeasible {
+        return Ok(SynthesisAttempt {
+            attempt: first,
+            solves: 1,
+            iterations,
+        });
+    }
+    let approach = approach_from_above(lmi, rate, decay, margin)?;
+    Ok(SynthesisAttempt {
+        attempt: approach.attempt.unwrap_or(first),
+        solves: 1 + approach.solves,
+        iterations: iterations + approach.iterations,
+    })
+}
+
 /// Solves of LMI (23) that [`approach_from_above`] may spend.
-const APPROACH_SOLVES: f64 = 8.0;
+const APPROACH_SOLVES: f64 = 4.0;
+
+/// What [`approach_from_above`] found and spent.
+struct Approach {
+    attempt: Option<LmiAttempt>,
+    solves: usize,
+    iterations: u64,
+}
 
 /// A certified point at (λ, γ) when the design's coordinates gave none (a stalled or
 /// reduced-accuracy solve, as near λ_min, where the certified P are badly conditioned):
 /// a certified point at λ·(1 + δ), δ = 1 %, 4 %, 16 %, then λ posed in its coordinates,
 /// halving the gap while λ itself does not certify — as the searches approach their
 /// boundary, so `synth` at a search's λ_min certifies as the search did. At most
-/// [`APPROACH_SOLVES`] solves; None when they certify nothing at λ.
+/// [`APPROACH_SOLVES`] solves; no attempt when they certify nothing at λ.
 fn approach_from_above(
     lmi: &ObserverLmi,
     rate: SamplingRate,
     decay: DecayRate,
     margin: f64,
-) -> Result<Option<LmiAttempt>> {
+) -> Result<Approach> {
     let cancel = CancelToken::new();
     let mut prober = Prober::new(lmi, margin, &cancel, APPROACH_SOLVES * lmi.solve_weight());
+    let budget = prober.remaining;
+    let mut found = None;
     let mut above = None;
     for delta in [0.01, 0.04, 0.16] {
         let r = rate.get() * (1.0 + delta);
@@ -150,20 +186,24 @@ fn approach_from_above(
             break;
         }
     }
-    let Some(mut above) = above else {
-        return Ok(None);
-    };
-    while !prober.exhausted {
-        let probe = prober.probe(rate, decay)?;
-        if probe.verdict == Verdict::Certified {
-            return Ok(Some(probe.attempt));
-        }
-        let middle = 0.5 * (rate.get() + above);
-        if prober.probe(SamplingRate(middle), decay)?.verdict == Verdict::Certified {
-            above = middle;
+    if let Some(mut above) = above {
+        while !prober.exhausted {
+            let probe = prober.probe(rate, decay)?;
+            if probe.verdict == Verdict::Certified {
+                found = Some(probe.attempt);
+                break;
+            }
+            let middle = 0.5 * (rate.get() + above);
+            if prober.probe(SamplingRate(middle), decay)?.verdict == Verdict::Certified {
+                above = middle;
+            }
         }
     }
-    Ok(None)
+    Ok(Approach {
+        attempt: found,
+        solves: prober.solves(),
+        iterations: budget - prober.remaining,
+    })
 }
 
 /// What one probe of a search established about LMI (23) at a point (λ, γ).
@@ -287,12 +327,49 @@ impl<'a> Prober<'a> {
             .saturating_sub(u64::from(report.iterations.max(1)));
     }
 
+    /// Solves so far, retries included.
+    fn solves(&self) -> usize {
+        self.steps.iter().map(|s| 1 + s.retries).sum()
+    }
+
+    /// The probe that ends a min-rate search 1 % below its answer: exactly what `synth` does
+    /// at that λ ([`synthesis_attempt`], from the design's coordinates, whatever this search
+    /// has learnt), charged to this search's budget and recorded as one step.
+    fn synth_check(&mut self, rate: SamplingRate, decay: DecayRate) -> Result<Probe> {
+        self.cancel.check()?;
+        if !self.take() {
+            return self.probe(rate, decay);
+        }
+        let s = synthesis_attempt(self.lmi, rate, decay, self.margin)?;
+        self.remaining = self.remaining.saturating_sub(s.iterations);
+        let verdict = Verdict::of(&s.attempt);
+        if verdict == Verdict::Certified
+            && let Some(u) = &s.attempt.unknowns
+            && let Some(frame) = self.lmi.in_coordinates_of(u)
+        {
+            self.frame = Some(frame);
+        }
+        self.steps.push(BisectionStep {
+            sampling_rate: rate.get(),
+            decay_rate: decay.get(),
+            certified: verdict == Verdict::Certified,
+            verdict,
+            solver_status: s.attempt.solver.status,
+            retries: s.solves - 1,
+        });
+        Ok(Probe {
+            verdict,
+            attempt: s.attempt,
+            margin: self.margin,
+        })
+    }
+
     /// Why the search stopped early, for its report.
     fn stopped(&self) -> Option<String> {
         self.exhausted.then(|| {
             format!(
                 "the search stopped at its work limit ({} solves of LMI (23) of size {}, docs/scenario.md): its bracket is as far as it got",
-                self.steps.iter().map(|s| 1 + s.retries).sum::<usize>(),
+                self.solves(),
                 self.lmi.dimension()
             )
         })
@@ -682,7 +759,13 @@ fn min_rate_search(
             break;
         }
         budget -= 1;
-        let probe = prober.probe(SamplingRate(below), decay)?;
+        // The last step, 1 % below the answer, is what `synth` does there (below = 0.99·hi
+        // exactly), so `synth` 1 % below λ_min never certifies what this search did not.
+        let probe = if step <= 0.01 {
+            prober.synth_check(SamplingRate(below), decay)?
+        } else {
+            prober.probe(SamplingRate(below), decay)?
+        };
         if probe.verdict == Verdict::Certified {
             // The bracket's lower end was a flip, or the single SDP's bound too optimistic.
             if below < proven {

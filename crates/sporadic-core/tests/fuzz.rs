@@ -655,7 +655,12 @@ fn a_few_hundred_scenarios_keep_every_contract() {
 /// Erlang `optimize` of a 20-state observer ran 325 rate evaluations (2 minutes) on a budget
 /// of 40; it is now refused by its cost before it runs
 /// (`an_optimization_never_takes_more_evaluations_than_its_budget` tests the bound itself).
-const REGRESSION_SEEDS: &[u64] = &[2_009_777, 2_076_085];
+/// 2204059, 2207030, 2218496, 2220963, 2223236: once `synth` approached a failed λ from
+/// above, it certified 0.99·λ_min where the search's last probe had not; the search now ends
+/// with `synth`'s own computation there.
+const REGRESSION_SEEDS: &[u64] = &[
+    2_009_777, 2_076_085, 2_204_059, 2_207_030, 2_218_496, 2_220_963, 2_223_236,
+];
 
 #[test]
 fn seeds_that_once_found_something_keep_every_contract() {

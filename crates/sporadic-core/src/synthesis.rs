@@ -114,7 +114,7 @@ pub fn synthesize_observer(
     margin: f64,
 ) -> Result<(SynthesisReport, Option<Observer>)> {
     let lmi = ObserverLmi::new(design);
-    let attempt = synthesis_attempt(&lmi, rate, decay, margin)?.attempt;
+    let attempt = synthesis_attempt(&lmi, rate, decay, margin, &CancelToken::new())?.attempt;
     report(design, attempt, rate, decay, margin)
 }
 
@@ -128,12 +128,13 @@ struct SynthesisAttempt {
 /// What `synth` does at (λ, γ): one solve in the design's coordinates, and when that neither
 /// certifies nor proves infeasibility at full accuracy, [`approach_from_above`]. The searches
 /// end with this very computation 1 % below their answer, so `synth` there never certifies
-/// what the search did not.
+/// what the search did not. `cancel` only stops it (a search's cancel reaches its last check).
 fn synthesis_attempt(
     lmi: &ObserverLmi,
     rate: SamplingRate,
     decay: DecayRate,
     margin: f64,
+    cancel: &CancelToken,
 ) -> Result<SynthesisAttempt> {
     let first = lmi.solve(rate, decay, margin)?;
     let iterations = u64::from(first.solver.iterations.max(1));
@@ -144,7 +145,7 @@ fn synthesis_attempt(
             iterations,
         });
     }
-    let approach = approach_from_above(lmi, rate, decay, margin)?;
+    let approach = approach_from_above(lmi, rate, decay, margin, cancel)?;
     Ok(SynthesisAttempt {
         attempt: approach.attempt.unwrap_or(first),
         solves: 1 + approach.solves,
@@ -152,7 +153,7 @@ fn synthesis_attempt(
     })
 }
 
-/// Solves of LMI (23) that [`approach_from_above`] may spend.
+/// Solves of LMI (23) that [`approach_from_above`] may spend (in work: typical solves).
 const APPROACH_SOLVES: f64 = 4.0;
 
 /// What [`approach_from_above`] found and spent.
@@ -167,15 +168,15 @@ struct Approach {
 /// a certified point at λ·(1 + δ), δ = 1 %, 4 %, 16 %, then λ posed in its coordinates,
 /// halving the gap while λ itself does not certify — as the searches approach their
 /// boundary, so `synth` at a search's λ_min certifies as the search did. At most
-/// [`APPROACH_SOLVES`] solves; no attempt when they certify nothing at λ.
+/// [`APPROACH_SOLVES`] solves' work; no attempt when they certify nothing at λ.
 fn approach_from_above(
     lmi: &ObserverLmi,
     rate: SamplingRate,
     decay: DecayRate,
     margin: f64,
+    cancel: &CancelToken,
 ) -> Result<Approach> {
-    let cancel = CancelToken::new();
-    let mut prober = Prober::new(lmi, margin, &cancel, APPROACH_SOLVES * lmi.solve_weight());
+    let mut prober = Prober::new(lmi, margin, cancel, APPROACH_SOLVES * lmi.solve_weight());
     let budget = prober.remaining;
     let mut found = None;
     let mut above = None;
@@ -340,7 +341,7 @@ impl<'a> Prober<'a> {
         if !self.take() {
             return self.probe(rate, decay);
         }
-        let s = synthesis_attempt(self.lmi, rate, decay, self.margin)?;
+        let s = synthesis_attempt(self.lmi, rate, decay, self.margin, self.cancel)?;
         self.remaining = self.remaining.saturating_sub(s.iterations);
         let verdict = Verdict::of(&s.attempt);
         if verdict == Verdict::Certified

@@ -343,9 +343,20 @@ impl<'a> Prober<'a> {
         }
         let s = synthesis_attempt(self.lmi, rate, decay, self.margin, self.cancel)?;
         self.remaining = self.remaining.saturating_sub(s.iterations);
-        let verdict = Verdict::of(&s.attempt);
-        if verdict == Verdict::Certified
-            && let Some(u) = &s.attempt.unknowns
+        let probe = Probe {
+            verdict: Verdict::of(&s.attempt),
+            attempt: s.attempt,
+            margin: self.margin,
+        };
+        self.record(rate, decay, &probe, s.solves - 1);
+        Ok(probe)
+    }
+
+    /// Records a probe as a step, and poses the next solves in its point's coordinates when
+    /// it certified.
+    fn record(&mut self, rate: SamplingRate, decay: DecayRate, probe: &Probe, retries: usize) {
+        if probe.verdict == Verdict::Certified
+            && let Some(u) = &probe.attempt.unknowns
             && let Some(frame) = self.lmi.in_coordinates_of(u)
         {
             self.frame = Some(frame);
@@ -353,16 +364,11 @@ impl<'a> Prober<'a> {
         self.steps.push(BisectionStep {
             sampling_rate: rate.get(),
             decay_rate: decay.get(),
-            certified: verdict == Verdict::Certified,
-            verdict,
-            solver_status: s.attempt.solver.status,
-            retries: s.solves - 1,
+            certified: probe.verdict == Verdict::Certified,
+            verdict: probe.verdict,
+            solver_status: probe.attempt.solver.status,
+            retries,
         });
-        Ok(Probe {
-            verdict,
-            attempt: s.attempt,
-            margin: self.margin,
-        })
     }
 
     /// Why the search stopped early, for its report.
@@ -436,20 +442,7 @@ impl<'a> Prober<'a> {
         if retries > 0 && probe.verdict == Verdict::Unknown {
             self.fruitless += 1;
         }
-        if probe.verdict == Verdict::Certified
-            && let Some(u) = &probe.attempt.unknowns
-            && let Some(frame) = self.lmi.in_coordinates_of(u)
-        {
-            self.frame = Some(frame);
-        }
-        self.steps.push(BisectionStep {
-            sampling_rate: rate.get(),
-            decay_rate: decay.get(),
-            certified: probe.verdict == Verdict::Certified,
-            verdict: probe.verdict,
-            solver_status: probe.attempt.solver.status,
-            retries,
-        });
+        self.record(rate, decay, &probe, retries);
         Ok(probe)
     }
 

@@ -2,8 +2,9 @@
 //! Poisson-distributed instants (Basu, Ferrante, Fiacchini, *Output Regulation of Stochastic
 //! Sampled-Data Systems with Post-processing Internal Model*, EJC 2023), with no GUI or web
 //! dependency. It builds natively and for `wasm32-unknown-unknown` with the same solver path:
-//! clarabel's SDP support over the project's pure-Rust `blas`/`lapack` crates. The
-//! mathematics, with the paper's equation labels, is in `docs/math.md`.
+//! clarabel's SDP support over the project's pure-Rust `blas`/`lapack` crates (natively also
+//! clarabel's supernodal LDL for the larger LMIs: ARCHITECTURE.md, "Determinism across
+//! targets"). The mathematics, with the paper's equation labels, is in `docs/math.md`.
 //!
 //! # Data flow
 //!

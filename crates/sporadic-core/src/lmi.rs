@@ -662,4 +662,53 @@ mod tests {
         let c = framed.certificate.expect("checked");
         assert!(c.p_min_eigenvalue >= P_MIN_ACCEPTED && c.lmi_max_eigenvalue <= -0.5 * margin);
     }
+
+    /// Natively the n + p = 20 LMI is factored by faer, on wasm32 by QDLDL (ARCHITECTURE.md,
+    /// "Determinism across targets"): both certify the preset's (λ, γ), and their observers
+    /// agree to the solver's accuracy: the feasibility SDP's point is not unique, and clarabel
+    /// stops within its tolerances of it (measured natively: Q 1.6e-5, W 2.0e-5 relative).
+    #[test]
+    fn two_output_point_is_the_same_with_either_kkt_factorization() {
+        use crate::sdp::KktSolver;
+        let (lmi, margin) = lmi_of(include_str!("../../../assets/presets/two-output.json"));
+        let (rate, decay) = (SamplingRate(6.0), DecayRate(0.05));
+        let solve = |kkt_solver| {
+            let options = SolverOptions {
+                kkt_solver,
+                ..Default::default()
+            };
+            lmi.solve_with(rate, decay, margin, &options)
+                .expect("solves")
+        };
+        let (auto, qdldl) = (solve(KktSolver::Auto), solve(KktSolver::Qdldl));
+        assert!(auto.certified && qdldl.certified);
+        let expected = if cfg!(target_arch = "wasm32") {
+            "qdldl"
+        } else {
+            "faer"
+        };
+        assert_eq!(auto.solver.linear_solver, expected);
+        assert_eq!(qdldl.solver.linear_solver, "qdldl");
+        let (q_a, w_a) = auto.observer.expect("observer");
+        let (q_q, w_q) = qdldl.observer.expect("observer");
+        let relative = |a: &DMatrix<f64>, b: &DMatrix<f64>| (a - b).amax() / b.amax();
+        let (dq, dw) = (relative(&q_a, &q_q), relative(&w_a, &w_q));
+        eprintln!(
+            "faer vs QDLDL: Q {dq:.2e}, W {dw:.2e}; iterations {} vs {}",
+            auto.solver.iterations, qdldl.solver.iterations
+        );
+        assert!(dq <= 1e-4 && dw <= 1e-4, "Q differs by {dq:e}, W by {dw:e}");
+    }
+
+    /// A p = 1 LMI is factored by QDLDL on every target, hence the same bits natively and in
+    /// wasm32 (the golden test of `tests/solver_on_every_target.rs`).
+    #[test]
+    fn example1_lmi_is_factored_by_qdldl_on_every_target() {
+        let (lmi, margin) = lmi_of(include_str!("../../../assets/presets/example1.json"));
+        let attempt = lmi
+            .solve(SamplingRate(2.0), DecayRate(0.1), margin)
+            .expect("solves");
+        assert!(attempt.certified);
+        assert_eq!(attempt.solver.linear_solver, "qdldl");
+    }
 }

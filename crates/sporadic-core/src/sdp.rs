@@ -183,6 +183,30 @@ pub(crate) struct SolverOptions {
     pub iterative_refinement: bool,
     pub equilibrate: bool,
     pub max_iter: u32,
+    pub kkt_solver: KktSolver,
+}
+
+/// How clarabel factors its KKT systems.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub(crate) enum KktSolver {
+    /// clarabel's "auto" rule: from the AMD ordering's flop count per factor non-zero (≥ 40:
+    /// supernodal faer, else QDLDL). wasm32 is built without faer, where "auto" is QDLDL; so
+    /// small LMIs (Example 1) factor identically on every target, and larger ones
+    /// (`two-output`, n + p = 20) natively with faer, about twice as fast, to the same
+    /// certification: every point is checked by eigenvalues, whichever factorization found it.
+    Auto,
+    /// QDLDL always: what wasm32 runs (the tests compare the two natively).
+    #[cfg_attr(not(test), allow(dead_code))]
+    Qdldl,
+}
+
+impl KktSolver {
+    fn clarabel_name(self) -> &'static str {
+        match self {
+            KktSolver::Auto => "auto",
+            KktSolver::Qdldl => "qdldl",
+        }
+    }
 }
 
 impl Default for SolverOptions {
@@ -200,6 +224,7 @@ impl Default for SolverOptions {
             iterative_refinement: false,
             equilibrate: true,
             max_iter: 200,
+            kkt_solver: KktSolver::Auto,
         }
     }
 }
@@ -300,6 +325,10 @@ pub struct SolverReport {
     pub dual_objective: f64,
     /// clarabel's own timer (seconds).
     pub solve_time: f64,
+    /// The sparse LDL that factored the KKT systems: "qdldl", or natively "faer" (supernodal)
+    /// when clarabel's rule finds the factor dense enough; empty when nothing was solved.
+    #[serde(default, skip_serializing_if = "String::is_empty")]
+    pub linear_solver: String,
 }
 
 impl SolverReport {
@@ -430,6 +459,10 @@ impl SdpProblem {
             .iterative_refinement_enable(options.iterative_refinement)
             .equilibrate_enable(options.equilibrate)
             .max_iter(options.max_iter)
+            // One thread per solve: the searches and curves run their own threads, and a
+            // sequential factorization gives the same bits however many cores there are.
+            .max_threads(1)
+            .direct_solve_method(options.kkt_solver.clarabel_name().into())
             .build()
             .map_err(|e| CoreError::Solver(format!("settings: {e}")))?;
         let mut solver = DefaultSolver::new(&p, &self.objective, &a, &b, &cones, settings)
@@ -449,6 +482,7 @@ impl SdpProblem {
             objective: finite(sol.obj_val),
             dual_objective: sol.obj_val_dual,
             solve_time: sol.solve_time,
+            linear_solver: solver.info.linsolver.name.clone(),
         };
         Ok(SdpSolution {
             x: sol.x.clone(),

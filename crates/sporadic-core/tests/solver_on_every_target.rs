@@ -202,3 +202,56 @@ fn example1_simulation_agrees_on_every_target() {
         "e_p differs by {de:e}, mean by {dm:e}"
     );
 }
+
+/// `two-output`'s Q, W at its (λ, γ) = (6, 0.05), computed natively (where clarabel factors
+/// this LMI with faer); regenerate with SPORADIC_UPDATE_GOLDEN=1 as above.
+const GOLDEN_TWO_OUTPUT: &str = include_str!("fixtures/two_output_synthesis.json");
+
+/// The one synthesis whose KKT factorization differs between targets (ARCHITECTURE.md,
+/// "Determinism across targets"): faer natively, QDLDL in wasm32. Both certify and verify,
+/// and their Q, W agree to the documented 1e-4 relative (measured: 2e-5).
+#[test]
+fn two_output_synthesis_agrees_on_every_target_to_the_documented_tolerance() {
+    use sporadic_core::scenario::Scenario;
+    let (_, model) = Scenario::from_json(common::TWO_OUTPUT_PRESET).expect("preset");
+    let design = sporadic_core::design::design(&model).expect("design");
+    let r = sporadic_core::synthesis::synthesize(
+        &design,
+        sporadic_core::SamplingRate(6.0),
+        sporadic_core::DecayRate(0.05),
+        model.margin,
+    )
+    .expect("runs");
+    assert!(r.feasible && r.verified);
+    let expected = if cfg!(target_arch = "wasm32") {
+        "qdldl"
+    } else {
+        "faer"
+    };
+    assert_eq!(r.solver.linear_solver, expected);
+    let flat = |rows: &Option<Vec<Vec<f64>>>| -> Vec<f64> {
+        rows.as_ref()
+            .expect("matrix")
+            .iter()
+            .flatten()
+            .copied()
+            .collect()
+    };
+    let (q, w) = (flat(&r.q), flat(&r.w));
+    let Some(get) = golden(
+        GOLDEN_TWO_OUTPUT,
+        "two_output_synthesis.json",
+        serde_json::json!({ "Q": q, "W": w }),
+    ) else {
+        return;
+    };
+    let (dq, dw) = (
+        relative_difference(&q, &get("Q")),
+        relative_difference(&w, &get("W")),
+    );
+    log(format!(
+        "two-output synthesis ({}): relative difference to the native golden values Q {dq:.2e}, W {dw:.2e}",
+        r.solver.linear_solver
+    ));
+    assert!(dq <= 1e-4 && dw <= 1e-4, "Q differs by {dq:e}, W by {dw:e}");
+}

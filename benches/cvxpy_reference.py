@@ -4,6 +4,14 @@ for the ratio against `cargo bench -p sporadic-core --bench synthesis`.
 
     pip install cvxpy clarabel numpy
     python3 benches/cvxpy_reference.py [assets/presets/example1.json] [--check]
+    sporadic-cli check assets/presets/two-output.json > /tmp/two.json
+    python3 benches/cvxpy_reference.py assets/presets/two-output.json --one-solve --decay=0.05 \
+        --matrices=/tmp/two.json
+
+(`--one-solve`: only the first item, at γ = `--decay`, default 0.1; the `two-output` row.
+`--matrices`: 𝔄 and H2 from `sporadic-cli check`'s `design.extended` and `design.h2`, for a
+scenario that leaves its internal model and stabilizer to the design, as `two-output` does;
+the LMI and its solve are still this script's own.)
 
 Builds 𝔄 and H2 from the scenario exactly as MATH.md §3 says, then times, in one process:
   * one feasibility SDP at (λ, γ) = (scenario rate, 0.1): P1 ⪰ I, P2 ⪰ I, LMI ⪯ −εI,
@@ -164,14 +172,25 @@ def main():
     scenario = json.load(open(path))
     lam = scenario["sampling"]["rate"]
     t_start = time.perf_counter()
-    Aext, H2 = extended_matrices(scenario)
-    feasibility(Aext, H2, lam, 0.1)  # warm-up: CVXPY's first call compiles
+    matrices = next((a.split("=", 1)[1] for a in sys.argv if a.startswith("--matrices=")), None)
+    if matrices:
+        design = json.load(open(matrices))["design"]
+        Aext, H2 = np.array(design["extended"], float), np.array(design["h2"], float)
+    else:
+        Aext, H2 = extended_matrices(scenario)
+    decay = next((float(a.split("=", 1)[1]) for a in sys.argv if a.startswith("--decay=")), 0.1)
+    feasibility(Aext, H2, lam, decay)  # warm-up: CVXPY's first call compiles
     t0 = time.perf_counter()
     reps = 20
     for _ in range(reps):
-        ok = feasibility(Aext, H2, lam, 0.1)
+        ok = feasibility(Aext, H2, lam, decay)
     t_one = (time.perf_counter() - t0) / reps
     one_solver = sorted(SOLVER_TIMES[-reps:])[reps // 2]
+    if "--one-solve" in sys.argv:
+        print(json.dumps({"scenario": path, "sampling_rate": lam, "decay_rate": decay,
+                          "one_solve_s": t_one, "one_solve_feasible": ok,
+                          "one_solve_solver_s": one_solver, "cvxpy": cp.__version__}))
+        return
     t0 = time.perf_counter()
     gmax = max_decay(Aext, H2, lam)
     t_gmax = time.perf_counter() - t0

@@ -103,6 +103,15 @@ def main():
     print("references…", file=sys.stderr)
     cvx = json.loads(run(["python3", "benches/cvxpy_reference.py", ex1]).stdout.strip()
                      .splitlines()[-1])
+    # The two-output row's reference at the Rust bench's (λ, γ) = (6, 0.05). Python Clarabel
+    # (PyPI wheel, built with faer) uses the same "auto" KKT rule and, by default, all cores.
+    # 𝔄 and H2 from `check` (two-output leaves its internal model to the design).
+    check_json = os.path.join(ROOT, "target", "two-output-check.json")
+    with open(check_json, "w") as f:
+        f.write(run([CLI, "check", two]).stdout)
+    cvx_two = json.loads(run(["python3", "benches/cvxpy_reference.py", two, "--one-solve",
+                              "--decay=0.05", f"--matrices={check_json}"])
+                         .stdout.strip().splitlines()[-1])
     npy = json.loads(run(["python3", "benches/numpy_simulation.py", "256"],
                          env={"OMP_NUM_THREADS": "1", "OPENBLAS_NUM_THREADS": "1"})
                      .stdout.strip().splitlines()[-1])
@@ -148,7 +157,10 @@ def main():
         f"| {cvx['one_solve_s'] / rows['lmi_ex1']:.1f}× (solver: "
         f"{cvx['one_solve_solver_s'] / rows['lmi_ex1']:.1f}×) |",
         f"| one LMI (23) solve, `two-output` (n = 18, p = 2), criterion | {ms(rows['lmi_two'])} "
-        f"| – | – |",
+        f"| CVXPY + Clarabel {ms(cvx_two['one_solve_s'])} (its solver time "
+        f"{ms(cvx_two['one_solve_solver_s'])}; its 'auto' KKT rule, all cores) "
+        f"| {cvx_two['one_solve_s'] / rows['lmi_two']:.1f}× (solver: "
+        f"{cvx_two['one_solve_solver_s'] / rows['lmi_two']:.1f}×) |",
         f"| 25-point λ(γ) curve, Example 1, whole CLI process, 1 thread | {s(rows['curve_ex1'])} "
         f"| CVXPY {cvx['curve_25_points_s']:.2f} s "
         f"| {cvx['curve_25_points_s'] / rows['curve_ex1'][0]:.1f}× |",

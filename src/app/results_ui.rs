@@ -489,10 +489,17 @@ fn synthesis_ui(ui: &mut egui::Ui, s: &SynthesisReport, what: &str) {
         ));
     }
     let sv = &s.solver;
+    // The KKT factorization differs between the desktop (faer for the larger LMIs) and the
+    // browser (QDLDL): ARCHITECTURE.md, "Determinism across targets".
+    let factorization = if sv.linear_solver.is_empty() {
+        String::new()
+    } else {
+        format!(" ({} LDL)", sv.linear_solver)
+    };
     ui.add(
         egui::Label::new(
             RichText::new(format!(
-                "{} {}: {} in {} iterations, residuals {} / {}, {}",
+                "{} {}{factorization}: {} in {} iterations, residuals {} / {}, {}",
                 sv.solver,
                 sv.solver_version,
                 sv.status,

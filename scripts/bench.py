@@ -202,6 +202,9 @@ def main():
         "    node tests/browser/bench.mjs http://127.0.0.1:8765/release/   (before this script; "
         "its JSON is read from target/browser-bench.json)",
         "    python3 benches/cvxpy_reference.py assets/presets/example1.json",
+        "    sporadic-cli check assets/presets/two-output.json > target/two-output-check.json",
+        "    python3 benches/cvxpy_reference.py assets/presets/two-output.json --one-solve "
+        "--decay=0.05 --matrices=target/two-output-check.json",
         "    OMP_NUM_THREADS=1 python3 benches/numpy_simulation.py 256",
         "",
         "The analysis of these numbers (what dominates each row, what was tried) is in the",

@@ -491,11 +491,10 @@ fn synthesis_ui(ui: &mut egui::Ui, s: &SynthesisReport, what: &str) {
     let sv = &s.solver;
     // The KKT factorization differs between the desktop (faer for the larger LMIs) and the
     // browser (QDLDL): ARCHITECTURE.md, "Determinism across targets".
-    let factorization = if sv.linear_solver.is_empty() {
-        String::new()
-    } else {
-        format!(" ({} LDL)", sv.linear_solver)
-    };
+    let factorization = sv
+        .linear_solver
+        .map(|f| format!(" ({f} LDL)"))
+        .unwrap_or_default();
     ui.add(
         egui::Label::new(
             RichText::new(format!(

@@ -669,7 +669,7 @@ mod tests {
     /// stops within its tolerances of it (measured natively: Q 1.6e-5, W 2.0e-5 relative).
     #[test]
     fn two_output_point_is_the_same_with_either_kkt_factorization() {
-        use crate::sdp::KktSolver;
+        use crate::sdp::{KktFactorization, KktSolver};
         let (lmi, margin) = lmi_of(include_str!("../../../assets/presets/two-output.json"));
         let (rate, decay) = (SamplingRate(6.0), DecayRate(0.05));
         let solve = |kkt_solver| {
@@ -683,12 +683,12 @@ mod tests {
         let (auto, qdldl) = (solve(KktSolver::Auto), solve(KktSolver::Qdldl));
         assert!(auto.certified && qdldl.certified);
         let expected = if cfg!(target_arch = "wasm32") {
-            "qdldl"
+            KktFactorization::Qdldl
         } else {
-            "faer"
+            KktFactorization::Faer
         };
-        assert_eq!(auto.solver.linear_solver, expected);
-        assert_eq!(qdldl.solver.linear_solver, "qdldl");
+        assert_eq!(auto.solver.linear_solver, Some(expected));
+        assert_eq!(qdldl.solver.linear_solver, Some(KktFactorization::Qdldl));
         let (q_a, w_a) = auto.observer.expect("observer");
         let (q_q, w_q) = qdldl.observer.expect("observer");
         let relative = |a: &DMatrix<f64>, b: &DMatrix<f64>| (a - b).amax() / b.amax();
@@ -700,15 +700,32 @@ mod tests {
         assert!(dq <= 1e-4 && dw <= 1e-4, "Q differs by {dq:e}, W by {dw:e}");
     }
 
-    /// A p = 1 LMI is factored by QDLDL on every target, hence the same bits natively and in
-    /// wasm32 (the golden test of `tests/solver_on_every_target.rs`).
+    /// Every p = 1 preset's LMI is factored by QDLDL on every target, the feasibility SDP and
+    /// the searches' max-margin form alike, hence the same bits natively and in wasm32 (the
+    /// golden test of `tests/solver_on_every_target.rs` checks Example 1's).
     #[test]
-    fn example1_lmi_is_factored_by_qdldl_on_every_target() {
-        let (lmi, margin) = lmi_of(include_str!("../../../assets/presets/example1.json"));
-        let attempt = lmi
-            .solve(SamplingRate(2.0), DecayRate(0.1), margin)
-            .expect("solves");
-        assert!(attempt.certified);
-        assert_eq!(attempt.solver.linear_solver, "qdldl");
+    fn every_p1_presets_lmi_is_factored_by_qdldl_on_every_target() {
+        use crate::sdp::KktFactorization;
+        for text in [
+            include_str!("../../../assets/presets/example1.json"),
+            include_str!("../../../assets/presets/example1-published.json"),
+            include_str!("../../../assets/presets/example2.json"),
+            include_str!("../../../assets/presets/example2-published.json"),
+            include_str!("../../../assets/presets/ramp-double-integrator.json"),
+        ] {
+            let (lmi, margin) = lmi_of(text);
+            let (rate, decay) = (SamplingRate(4.0), DecayRate(0.05));
+            let feasibility = lmi.solve(rate, decay, margin).expect("solves");
+            let (max_margin, _) = lmi
+                .solve_max_margin(rate, decay, margin, 1e4)
+                .expect("solves");
+            for report in [feasibility.solver, max_margin.solver] {
+                assert_eq!(
+                    report.linear_solver,
+                    Some(KktFactorization::Qdldl),
+                    "{text:.60}"
+                );
+            }
+        }
     }
 }

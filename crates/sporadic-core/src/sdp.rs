@@ -325,10 +325,39 @@ pub struct SolverReport {
     pub dual_objective: f64,
     /// clarabel's own timer (seconds).
     pub solve_time: f64,
-    /// The sparse LDL that factored the KKT systems: "qdldl", or natively "faer" (supernodal)
-    /// when clarabel's rule finds the factor dense enough; empty when nothing was solved.
-    #[serde(default, skip_serializing_if = "String::is_empty")]
-    pub linear_solver: String,
+    /// The sparse LDL that factored the KKT systems; absent when nothing was solved.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub linear_solver: Option<KktFactorization>,
+}
+
+/// The LDL factorization clarabel used for its KKT systems (`SolverOptions::kkt_solver` chooses).
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "lowercase")]
+pub enum KktFactorization {
+    /// QDLDL: every target, and for small systems natively too.
+    Qdldl,
+    /// faer's supernodal LDL: natively only, when clarabel's rule finds the factor dense.
+    Faer,
+}
+
+impl KktFactorization {
+    /// From clarabel's name of its linear solver (None for one this build cannot have).
+    fn from_clarabel(name: &str) -> Option<Self> {
+        match name {
+            "qdldl" => Some(Self::Qdldl),
+            "faer" => Some(Self::Faer),
+            _ => None,
+        }
+    }
+}
+
+impl std::fmt::Display for KktFactorization {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.write_str(match self {
+            Self::Qdldl => "QDLDL",
+            Self::Faer => "faer",
+        })
+    }
 }
 
 impl SolverReport {
@@ -482,7 +511,7 @@ impl SdpProblem {
             objective: finite(sol.obj_val),
             dual_objective: sol.obj_val_dual,
             solve_time: sol.solve_time,
-            linear_solver: solver.info.linsolver.name.clone(),
+            linear_solver: KktFactorization::from_clarabel(&solver.info.linsolver.name),
         };
         Ok(SdpSolution {
             x: sol.x.clone(),

@@ -1139,7 +1139,7 @@ fn dummy_report() -> SolverReport {
         objective: None,
         dual_objective: 0.0,
         solve_time: 0.0,
-        linear_solver: String::new(),
+        linear_solver: None,
     }
 }
 

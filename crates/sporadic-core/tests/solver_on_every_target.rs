@@ -1,5 +1,7 @@
 //! The SDP path (clarabel over the project's pure-Rust BLAS/LAPACK) gives the same answer
-//! natively and in wasm32: this file runs as a normal test and, under
+//! natively and in wasm32 where clarabel factors with QDLDL on both (Example 1), and agrees to
+//! the documented 1e-4 where natively it factors with faer (`two-output`; ARCHITECTURE.md,
+//! "Determinism across targets"): this file runs as a normal test and, under
 //! `wasm-bindgen-test-runner` (node), as a wasm test.
 
 mod common;
@@ -213,6 +215,7 @@ const GOLDEN_TWO_OUTPUT: &str = include_str!("fixtures/two_output_synthesis.json
 #[test]
 fn two_output_synthesis_agrees_on_every_target_to_the_documented_tolerance() {
     use sporadic_core::scenario::Scenario;
+    use sporadic_core::sdp::KktFactorization;
     let (_, model) = Scenario::from_json(common::TWO_OUTPUT_PRESET).expect("preset");
     let design = sporadic_core::design::design(&model).expect("design");
     let r = sporadic_core::synthesis::synthesize(
@@ -224,11 +227,11 @@ fn two_output_synthesis_agrees_on_every_target_to_the_documented_tolerance() {
     .expect("runs");
     assert!(r.feasible && r.verified);
     let expected = if cfg!(target_arch = "wasm32") {
-        "qdldl"
+        KktFactorization::Qdldl
     } else {
-        "faer"
+        KktFactorization::Faer
     };
-    assert_eq!(r.solver.linear_solver, expected);
+    assert_eq!(r.solver.linear_solver, Some(expected));
     let flat = |rows: &Option<Vec<Vec<f64>>>| -> Vec<f64> {
         rows.as_ref()
             .expect("matrix")
@@ -250,8 +253,7 @@ fn two_output_synthesis_agrees_on_every_target_to_the_documented_tolerance() {
         relative_difference(&w, &get("W")),
     );
     log(format!(
-        "two-output synthesis ({}): relative difference to the native golden values Q {dq:.2e}, W {dw:.2e}",
-        r.solver.linear_solver
+        "two-output synthesis ({expected}): relative difference to the native golden values Q {dq:.2e}, W {dw:.2e}"
     ));
     assert!(dq <= 1e-4 && dw <= 1e-4, "Q differs by {dq:e}, W by {dw:e}");
 }

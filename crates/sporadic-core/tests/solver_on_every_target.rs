@@ -109,15 +109,23 @@ fn relative_difference(a: &[f64], b: &[f64]) -> f64 {
         / scale
 }
 
-#[test]
-fn example1_synthesis_gives_the_same_q_w_on_every_target() {
+/// A verified synthesis of a preset at (λ, γ), with its Q and W flattened row by row.
+fn verified_synthesis(
+    text: &str,
+    rate: f64,
+    decay: f64,
+) -> (
+    sporadic_core::synthesis::SynthesisReport,
+    Vec<f64>,
+    Vec<f64>,
+) {
     use sporadic_core::scenario::Scenario;
-    let (_, model) = Scenario::from_json(EXAMPLE1).expect("preset");
+    let (_, model) = Scenario::from_json(text).expect("preset");
     let design = sporadic_core::design::design(&model).expect("design");
     let r = sporadic_core::synthesis::synthesize(
         &design,
-        sporadic_core::SamplingRate(2.0),
-        sporadic_core::DecayRate(0.1),
+        sporadic_core::SamplingRate(rate),
+        sporadic_core::DecayRate(decay),
         model.margin,
     )
     .expect("runs");
@@ -131,6 +139,21 @@ fn example1_synthesis_gives_the_same_q_w_on_every_target() {
             .collect()
     };
     let (q, w) = (flat(&r.q), flat(&r.w));
+    (r, q, w)
+}
+
+/// The relative differences of Q and W to a golden file's (None when regenerating it).
+fn q_w_difference_to_golden(text: &str, file: &str, q: &[f64], w: &[f64]) -> Option<(f64, f64)> {
+    let get = golden(text, file, serde_json::json!({ "Q": q, "W": w }))?;
+    Some((
+        relative_difference(q, &get("Q")),
+        relative_difference(w, &get("W")),
+    ))
+}
+
+#[test]
+fn example1_synthesis_gives_the_same_q_w_on_every_target() {
+    let (r, q, w) = verified_synthesis(EXAMPLE1, 2.0, 0.1);
     log(format!(
         "example 1 synthesis: {} in {} iterations, clarabel time {:.3} ms, W = {:.6}",
         r.solver.status,
@@ -138,17 +161,9 @@ fn example1_synthesis_gives_the_same_q_w_on_every_target() {
         r.solver.solve_time * 1e3,
         w[0]
     ));
-    let Some(get) = golden(
-        GOLDEN,
-        "example1_synthesis.json",
-        serde_json::json!({ "Q": q, "W": w }),
-    ) else {
+    let Some((dq, dw)) = q_w_difference_to_golden(GOLDEN, "example1_synthesis.json", &q, &w) else {
         return;
     };
-    let (dq, dw) = (
-        relative_difference(&q, &get("Q")),
-        relative_difference(&w, &get("W")),
-    );
     log(format!(
         "relative difference to the native golden values: Q {dq:.2e}, W {dw:.2e}"
     ));
@@ -214,44 +229,19 @@ const GOLDEN_TWO_OUTPUT: &str = include_str!("fixtures/two_output_synthesis.json
 /// and their Q, W agree to the documented 1e-4 relative (measured: 2e-5).
 #[test]
 fn two_output_synthesis_agrees_on_every_target_to_the_documented_tolerance() {
-    use sporadic_core::scenario::Scenario;
     use sporadic_core::sdp::KktFactorization;
-    let (_, model) = Scenario::from_json(common::TWO_OUTPUT_PRESET).expect("preset");
-    let design = sporadic_core::design::design(&model).expect("design");
-    let r = sporadic_core::synthesis::synthesize(
-        &design,
-        sporadic_core::SamplingRate(6.0),
-        sporadic_core::DecayRate(0.05),
-        model.margin,
-    )
-    .expect("runs");
-    assert!(r.feasible && r.verified);
+    let (r, q, w) = verified_synthesis(common::TWO_OUTPUT_PRESET, 6.0, 0.05);
     let expected = if cfg!(target_arch = "wasm32") {
         KktFactorization::Qdldl
     } else {
         KktFactorization::Faer
     };
     assert_eq!(r.solver.linear_solver, Some(expected));
-    let flat = |rows: &Option<Vec<Vec<f64>>>| -> Vec<f64> {
-        rows.as_ref()
-            .expect("matrix")
-            .iter()
-            .flatten()
-            .copied()
-            .collect()
-    };
-    let (q, w) = (flat(&r.q), flat(&r.w));
-    let Some(get) = golden(
-        GOLDEN_TWO_OUTPUT,
-        "two_output_synthesis.json",
-        serde_json::json!({ "Q": q, "W": w }),
-    ) else {
+    let Some((dq, dw)) =
+        q_w_difference_to_golden(GOLDEN_TWO_OUTPUT, "two_output_synthesis.json", &q, &w)
+    else {
         return;
     };
-    let (dq, dw) = (
-        relative_difference(&q, &get("Q")),
-        relative_difference(&w, &get("W")),
-    );
     log(format!(
         "two-output synthesis ({expected}): relative difference to the native golden values Q {dq:.2e}, W {dw:.2e}"
     ));

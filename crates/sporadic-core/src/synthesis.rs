@@ -616,6 +616,9 @@ impl std::fmt::Display for MinRateMethod {
     }
 }
 
+/// The first probe of a p = 1 search is at (1 + this·tol) times the single SDP's optimum.
+const FIRST_CANDIDATE_OFFSET: f64 = 4.0;
+
 /// Largest λ tried before declaring γ out of reach.
 const MAX_SAMPLING_RATE: f64 = 1e6;
 
@@ -686,9 +689,19 @@ fn min_rate_search(
             _ => {}
         }
     };
-    // A certified λ: just above the single SDP's optimum, then geometrically upward.
+    // A certified λ: just above the single SDP's optimum, then geometrically upward. The
+    // single SDP asks no margin, so the certified λ_min lies a little above its optimum
+    // (Example 1: 1.9·tol above at every γ ≤ 0.1). With its dual bound as the bracket's
+    // lower end, a first probe at 1 + tol almost never certifies and one at 1 + 4·tol leaves
+    // a bracket that two bisection steps close. Without the bound (the solve ended
+    // `AlmostSolved`), the probe at 1 + tol is kept: not certified, it is the lower end.
     if let Some(star) = candidate {
-        let mut delta = tol;
+        let bounded = proven >= star * (1.0 - tol);
+        let mut delta = if bounded {
+            FIRST_CANDIDATE_OFFSET * tol
+        } else {
+            tol
+        };
         for _ in 0..4 {
             let rate = star * (1.0 + delta) + 1e-9;
             let probe = prober.probe(SamplingRate(rate), decay)?;
@@ -1171,6 +1184,23 @@ mod tests {
             points: 1,
         };
         assert_eq!(one.values(), vec![0.3]);
+    }
+
+    /// With the single SDP's dual bound as the lower end, Example 1's min-rate search takes
+    /// four probes: λ⋆(1 + 4·tol) certifies, two bisection steps close the bracket, and the
+    /// check 1 % below the answer does not certify (six probes when the first was at
+    /// λ⋆(1 + tol), which never certified on Example 1).
+    #[test]
+    fn example1_min_rate_from_the_dual_bound_takes_four_probes() {
+        let d = example1();
+        let r = min_rate(&d, DecayRate(0.1), 1e-3, &CancelToken::new()).expect("runs");
+        assert_eq!(r.method, MinRateMethod::SingleSdp);
+        let lambda_min = r.sampling_rate_min.expect("certified");
+        let bound = r.sampling_rate_lower_bound;
+        assert!(bound > r.necessary_sampling_rate, "the dual bound was used");
+        assert!(lambda_min <= bound * (1.0 + FIRST_CANDIDATE_OFFSET * BISECTION_TOLERANCE) + 1e-6);
+        assert_eq!(r.steps.len(), 4, "{:?}", r.steps);
+        assert!(r.design.verified);
     }
 
     #[test]

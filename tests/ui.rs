@@ -777,3 +777,29 @@ fn every_character_the_app_shows_has_a_glyph() {
         .collect();
     assert!(missing.is_empty(), "no glyph for {missing:?}");
 }
+
+#[test]
+fn a_matrix_tooltip_on_a_phone_stays_on_the_screen() {
+    let mut h = returning([390.0, 844.0]);
+    settle(&mut h);
+    let ctx = h.ctx.clone();
+    h.state_mut().apply(&ctx, Command::ShowTab(Tab::Results));
+    h.run_steps(3);
+    let text_of = |n: &egui_kittest::Node<'_>| {
+        let a = n.accesskit_node();
+        a.label().or(a.value()).unwrap_or_default().to_string()
+    };
+    let q = h
+        .query_all_by_role(Role::Label)
+        .find(|n| text_of(n).starts_with("Q = ["))
+        .expect("the designed Q is shown")
+        .rect();
+    h.hover_at(q.center());
+    h.run_steps(40);
+    let (text, r) = h
+        .query_all_by_role(Role::Label)
+        .map(|n| (text_of(&n), n.rect()))
+        .find(|(text, _)| text.starts_with('[') && text.len() > 60)
+        .expect("the full-precision tooltip opens");
+    assert!(r.min.x >= 0.0 && r.max.x <= 390.0, "{text:?} at {r:?}");
+}

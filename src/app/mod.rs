@@ -1181,6 +1181,12 @@ impl eframe::App for SporadicApp {
         }
         self.session.display_points =
             (ctx.content_rect().width() * ctx.pixels_per_point()).clamp(400.0, 2400.0) as usize;
+        // Tooltips no wider than the screen: egui's 500 pt default ran past the right edge of
+        // a 390-px phone (a matrix's full-precision hover, the glossary's explanations).
+        let tooltip_width = (ctx.content_rect().width() - 16.0).clamp(160.0, 500.0);
+        if ctx.global_style().spacing.tooltip_width != tooltip_width {
+            ctx.all_styles_mut(|style| style.spacing.tooltip_width = tooltip_width);
+        }
 
         let mode = layout::mode(&ctx);
         let mut commands = Vec::new();

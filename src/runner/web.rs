@@ -12,7 +12,8 @@
 //! one worker would; the worker then assembles the answer from every share (the curve from
 //! every point's search, the Monte-Carlo's statistics from every batch, summed in batch
 //! order), so the answer is the same, byte for byte, whatever the pool's size. Cancelling
-//! stops them all.
+//! stops them all. The helpers start when the worker is first idle (after the job a visit
+//! starts with), so the first curve does not wait for their wasm to load.
 
 use std::cell::{Cell, RefCell};
 use std::rc::Rc;
@@ -100,8 +101,11 @@ pub struct WebBackend {
     running: Rc<Cell<Option<u64>>>,
     /// Messages for the worker waiting for `Ready` (a share of a curve, its assembly).
     pending_raw: Vec<(u64, Vec<u8>)>,
-    /// The pool's helpers (started at the first curve, kept for the next).
+    /// The pool's helpers (started once the worker is first idle, or at the first shared job,
+    /// and kept for the next).
     helpers: Vec<Helper>,
+    /// The helpers were started ahead of a shared job once ([`Self::warm_pool`]).
+    pool_warmed: bool,
     /// Shares and their progress, from the worker and the helpers.
     pool_inbox: Rc<RefCell<Vec<FromWorker>>>,
     shared: Option<Shared>,
@@ -120,6 +124,7 @@ impl WebBackend {
             running: Rc::new(Cell::new(None)),
             pending_raw: Vec::new(),
             helpers: Vec::new(),
+            pool_warmed: false,
             pool_inbox: Rc::new(RefCell::new(Vec::new())),
             shared: None,
         };
@@ -377,6 +382,25 @@ impl WebBackend {
             dead,
             pending: None,
             running,
+        }
+    }
+
+    /// Starts the pool's helpers the first time the worker is ready and idle (after the
+    /// job a visit starts with), so that the first curve or Monte-Carlo does not wait for
+    /// their wasm to load: that wait made Example 1's curve slower on the pool than on one
+    /// worker. Once only: after a cancel, the next shared job starts them, as before.
+    fn warm_pool(&mut self) {
+        let idle = self.ready.get()
+            && self.running.get().is_none()
+            && self.pending.is_none()
+            && self.shared.is_none();
+        if self.pool_warmed || !idle {
+            return;
+        }
+        self.pool_warmed = true;
+        while self.helpers.len() + 1 < pool_size() {
+            let h = self.spawn_helper();
+            self.helpers.push(h);
         }
     }
 
@@ -660,6 +684,7 @@ impl Backend for WebBackend {
         }
         self.flush();
         self.flush_helpers();
+        self.warm_pool();
         std::mem::take(&mut *self.inbox.borrow_mut())
     }
 }

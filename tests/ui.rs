@@ -41,6 +41,16 @@ fn returning(size: [f32; 2]) -> H {
     )
 }
 
+/// A returning visitor's Results tab once Example 1 has run.
+fn results_page(size: [f32; 2]) -> H {
+    let mut h = returning(size);
+    settle(&mut h);
+    let ctx = h.ctx.clone();
+    h.state_mut().apply(&ctx, Command::ShowTab(Tab::Results));
+    h.run_steps(3);
+    h
+}
+
 /// Steps frames until `done` holds, at most `max` frames.
 fn step_until(h: &mut H, max: usize, what: &str, done: impl Fn(&SporadicApp) -> bool) {
     for _ in 0..max {
@@ -461,11 +471,7 @@ fn the_mouse_wheel_over_a_plot_scrolls_the_page() {
 
 #[test]
 fn numbers_show_four_significant_digits_and_nothing_runs_off_the_right_edge() {
-    let mut h = returning([1280.0, 720.0]);
-    settle(&mut h);
-    let ctx = h.ctx.clone();
-    h.state_mut().apply(&ctx, Command::ShowTab(Tab::Results));
-    h.run_steps(3);
+    let h = results_page([1280.0, 720.0]);
     let central = h
         .state()
         .layout()
@@ -780,11 +786,7 @@ fn every_character_the_app_shows_has_a_glyph() {
 
 #[test]
 fn a_matrix_tooltip_on_a_phone_stays_on_the_screen() {
-    let mut h = returning([390.0, 844.0]);
-    settle(&mut h);
-    let ctx = h.ctx.clone();
-    h.state_mut().apply(&ctx, Command::ShowTab(Tab::Results));
-    h.run_steps(3);
+    let mut h = results_page([390.0, 844.0]);
     let text_of = |n: &egui_kittest::Node<'_>| {
         let a = n.accesskit_node();
         a.label().or(a.value()).unwrap_or_default().to_string()

@@ -5,7 +5,8 @@
 //!
 //! `engine_threads_T` is the exact path propagation with its e_p, E‖χ̃‖² and E‖x̃‖² records
 //! (reported in path-steps per second); `simulate_job` is the whole job (events, engine,
-//! statistics and quantiles, exact moments). benches/numpy_simulation.py does the same
+//! statistics and quantiles, exact moments); `statistics` is the per-time mean, standard
+//! error and quantiles of e_p alone. benches/numpy_simulation.py does the same
 //! propagation in NumPy for the ratio.
 
 use std::hint::black_box;
@@ -14,6 +15,7 @@ use criterion::{Criterion, Throughput, criterion_group, criterion_main};
 use sporadic_core::CancelToken;
 use sporadic_core::SimulationOverrides;
 use sporadic_core::closed_loop::{FrontEnd, closed_loop};
+use sporadic_core::engine::statistics::statistics;
 use sporadic_core::engine::{EngineRequest, run_engine};
 use sporadic_core::job::{Job, JobOutput, prepare, run};
 use sporadic_core::sampling::SamplingProcess;
@@ -73,6 +75,12 @@ fn benches(c: &mut Criterion) {
             })
         });
     }
+    // The per-time statistics of the engine's e_p (mean, standard error, quantiles): the
+    // part of a Monte-Carlo the browser's main thread does after the workers.
+    let output = run_engine(&req, 1, &CancelToken::new(), &mut |_| {}, "bench").expect("runs");
+    group.bench_function("statistics", |b| {
+        b.iter(|| black_box(statistics(&output.e_p)))
+    });
     let job = Job::Simulate {
         scenario,
         overrides: SimulationOverrides {

@@ -154,7 +154,25 @@ pub struct EpSamples {
 }
 
 impl EpSamples {
+    /// e_p component `r` of every path at the grid times `t0..t0 + block`, into `tile` laid
+    /// out [path][time − t0] with rows of [`statistics::TIME_BLOCK`] (entries beyond `block`
+    /// are left as they were).
+    pub(crate) fn tile(&self, t0: usize, block: usize, r: usize, tile: &mut [f64]) {
+        const ROW: usize = statistics::TIME_BLOCK;
+        for (b, batch) in self.batches.iter().enumerate() {
+            let count = LANES.min(self.paths - b * LANES);
+            let rows = &mut tile[b * LANES * ROW..(b * LANES + count) * ROW];
+            for k in 0..block {
+                let base = (t0 + k) * count * self.p;
+                for (l, row) in rows.chunks_exact_mut(ROW).enumerate() {
+                    row[k] = batch[base + l * self.p + r];
+                }
+            }
+        }
+    }
+
     /// e_p component `r` of every path at grid time `t`, in path order, into `out`.
+    #[cfg(test)]
     pub(crate) fn at(&self, t: usize, r: usize, out: &mut Vec<f64>) {
         out.clear();
         for (b, batch) in self.batches.iter().enumerate() {

@@ -619,6 +619,10 @@ impl std::fmt::Display for MinRateMethod {
 /// The first probe of a p = 1 search is at (1 + this·tol) times the single SDP's optimum.
 const FIRST_CANDIDATE_OFFSET: f64 = 4.0;
 
+/// A p = 1 search probes the λ that closes its bracket at once when the ladder left it at
+/// most this many tolerances wide.
+const CLOSING_BRACKET: f64 = 16.0;
+
 /// Largest λ tried before declaring γ out of reach.
 const MAX_SAMPLING_RATE: f64 = 1e6;
 
@@ -690,11 +694,10 @@ fn min_rate_search(
         }
     };
     // A certified λ: just above the single SDP's optimum, then geometrically upward. The
-    // single SDP asks no margin, so the certified λ_min lies a little above its optimum
-    // (Example 1: 1.9·tol above at every γ ≤ 0.1). With its dual bound as the bracket's
-    // lower end, a first probe at 1 + tol almost never certifies and one at 1 + 4·tol leaves
-    // a bracket that two bisection steps close. Without the bound (the solve ended
-    // `AlmostSolved`), the probe at 1 + tol is kept: not certified, it is the lower end.
+    // single SDP asks no margin, and in the design's coordinates a probe at 1 + tol almost
+    // never certifies (Example 1), so with its dual bound as the bracket's lower end the
+    // first probe is at 1 + 4·tol. Without the bound (the solve ended `AlmostSolved`), the
+    // probe at 1 + tol is kept: not certified, it is the lower end.
     if let Some(star) = candidate {
         let bounded = proven >= star * (1.0 - tol);
         let mut delta = if bounded {
@@ -723,6 +726,24 @@ fn min_rate_search(
                 break;
             }
             hi *= 2.0;
+        }
+    }
+    // p = 1, when the ladder's first rungs bracket λ_min (the lower end the single SDP's
+    // bound or a probe at 1 + tol, a certified point at most 16·tol above, and the next
+    // solves posed in that point's coordinates): first the λ that closes the bracket at
+    // once, lo/(1 − tol). On Example 1 it certifies at every γ (the bisection's midpoints
+    // all did, ending there anyway); when it does not, it is the lower end and the
+    // bisection goes on. Where the single SDP's optimum is far below λ_min (the ramp), the
+    // bracket is wide and this is skipped.
+    if candidate.is_some()
+        && let Some(hi) = best.as_ref().map(|(r, _)| *r)
+    {
+        let closing = lo / (1.0 - tol) * (1.0 - 1e-12);
+        let width = hi - lo;
+        if closing < hi && width > tol * hi.max(decay.get()) && width <= CLOSING_BRACKET * tol * hi
+        {
+            let probe = prober.probe(SamplingRate(closing), decay)?;
+            consider(closing, probe, &mut lo, &mut best);
         }
     }
     // The bisection while the solver gives verdicts; then a descent from the answer in
@@ -1187,19 +1208,25 @@ mod tests {
     }
 
     /// With the single SDP's dual bound as the lower end, Example 1's min-rate search takes
-    /// four probes: λ⋆(1 + 4·tol) certifies, two bisection steps close the bracket, and the
-    /// check 1 % below the answer does not certify (six probes when the first was at
-    /// λ⋆(1 + tol), which never certified on Example 1).
+    /// three probes: λ⋆(1 + 4·tol) certifies, the λ that closes the bracket at once
+    /// (bound/(1 − tol), posed in that point's coordinates) certifies, and the check 1 %
+    /// below the answer does not (six probes when the first was at λ⋆(1 + tol), which never
+    /// certified on Example 1; four with two bisection steps instead of the closing λ).
     #[test]
-    fn example1_min_rate_from_the_dual_bound_takes_four_probes() {
+    fn example1_min_rate_from_the_dual_bound_takes_three_probes() {
         let d = example1();
         let r = min_rate(&d, DecayRate(0.1), 1e-3, &CancelToken::new()).expect("runs");
         assert_eq!(r.method, MinRateMethod::SingleSdp);
         let lambda_min = r.sampling_rate_min.expect("certified");
         let bound = r.sampling_rate_lower_bound;
         assert!(bound > r.necessary_sampling_rate, "the dual bound was used");
-        assert!(lambda_min <= bound * (1.0 + FIRST_CANDIDATE_OFFSET * BISECTION_TOLERANCE) + 1e-6);
-        assert_eq!(r.steps.len(), 4, "{:?}", r.steps);
+        assert_eq!(r.steps.len(), 3, "{:?}", r.steps);
+        assert_eq!(
+            r.steps[1].sampling_rate, lambda_min,
+            "the closing λ is the answer"
+        );
+        assert!(lambda_min - bound <= BISECTION_TOLERANCE * lambda_min);
+        assert!(lambda_min <= bound * (1.0 + 1.01 * BISECTION_TOLERANCE));
         assert!(r.design.verified);
     }
 

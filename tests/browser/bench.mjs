@@ -18,6 +18,22 @@ const browser = await chromium.launch({
   headless: true,
   args: ["--no-sandbox", "--use-angle=swiftshader", "--enable-unsafe-swiftshader"],
 });
+// The worker's Monte-Carlo kernels must be f64x2 arithmetic (engine/kernels.rs, `simd128`):
+// the release build's fat LTO at opt-level "s" does not auto-vectorize, and once shipped the
+// engine scalar, twice as slow, without anything else noticing.
+{
+  const { default: binaryen } = await import("binaryen");
+  const wasm = new Uint8Array(await (await fetch(new URL("worker_bg.wasm", base))).arrayBuffer());
+  const module = binaryen.readBinary(wasm);
+  const text = module.emitText();
+  module.dispose();
+  const products = (text.match(/f64x2\.mul/g) ?? []).length;
+  console.log(`worker wasm: ${wasm.length} bytes, ${products} f64x2.mul`);
+  if (products === 0) {
+    console.error("the worker's wasm has no f64x2 arithmetic: its Monte-Carlo kernels run scalar");
+    process.exit(1);
+  }
+}
 const rows = [];
 for (const preset of ["example1", "two-output"]) {
   const one = await curveRun(browser, base, preset, 1);

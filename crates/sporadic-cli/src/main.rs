@@ -462,13 +462,16 @@ fn main() -> ExitCode {
     let result = std::panic::catch_unwind(|| execute(cli));
     match result {
         Ok(Ok(answer)) => {
-            let mut stdout = std::io::stdout().lock();
+            // Buffered: stdout's own buffer is a line's (1 kB), and a Monte-Carlo's answer is
+            // megabytes of JSON on one line (a write call per kilobyte otherwise).
+            let mut stdout = std::io::BufWriter::with_capacity(1 << 16, std::io::stdout().lock());
             let written = match answer {
                 Answer::Json(value) => serde_json::to_writer(&mut stdout, &value)
                     .map_err(std::io::Error::from)
                     .and_then(|_| writeln!(stdout)),
                 Answer::Text(text) => stdout.write_all(text.as_bytes()),
-            };
+            }
+            .and_then(|_| stdout.flush());
             match written {
                 Ok(()) => ExitCode::SUCCESS,
                 Err(e) => {

@@ -19,8 +19,17 @@ pub fn first_non_finite<T: Serialize + ?Sized>(value: &T) -> Option<String> {
 }
 
 struct Walker {
-    path: Vec<String>,
+    path: Vec<Part>,
     found: Option<String>,
+}
+
+/// One step of the path to a number: kept as is while walking (a report has hundreds of
+/// thousands of numbers; formatting every array index took 2 % of a large `simulate`), and
+/// written out only for a finding.
+enum Part {
+    Index(usize),
+    Name(&'static str),
+    Key(String),
 }
 
 /// Stops the walk at the first finding.
@@ -48,19 +57,25 @@ impl Walker {
         } else {
             let mut path = String::new();
             for part in &self.path {
-                if part.starts_with('[') || path.is_empty() {
-                    path.push_str(part);
-                } else {
+                let name = match part {
+                    Part::Index(i) => {
+                        path.push_str(&format!("[{i}]"));
+                        continue;
+                    }
+                    Part::Name(name) => name,
+                    Part::Key(key) => key.as_str(),
+                };
+                if !path.is_empty() {
                     path.push('.');
-                    path.push_str(part);
                 }
+                path.push_str(name);
             }
             self.found = Some(if path.is_empty() { ".".into() } else { path });
             Err(Found)
         }
     }
 
-    fn nested<T: Serialize + ?Sized>(&mut self, part: String, value: &T) -> Result<(), Found> {
+    fn nested<T: Serialize + ?Sized>(&mut self, part: Part, value: &T) -> Result<(), Found> {
         self.path.push(part);
         let r = value.serialize(&mut *self);
         self.path.pop();
@@ -157,7 +172,7 @@ impl<'a> ser::Serializer for &'a mut Walker {
         variant: &'static str,
         value: &T,
     ) -> Result<(), Found> {
-        self.nested(variant.to_string(), value)
+        self.nested(Part::Name(variant), value)
     }
     fn serialize_seq(self, _: Option<usize>) -> Result<Compound<'a>, Found> {
         Ok(self.compound())
@@ -206,7 +221,7 @@ impl<'a> Walker {
 
 impl Compound<'_> {
     fn element<T: Serialize + ?Sized>(&mut self, value: &T) -> Result<(), Found> {
-        let part = format!("[{}]", self.index);
+        let part = Part::Index(self.index);
         self.index += 1;
         self.walker.nested(part, value)
     }
@@ -268,7 +283,7 @@ impl ser::SerializeMap for Compound<'_> {
         Ok(())
     }
     fn serialize_value<T: Serialize + ?Sized>(&mut self, value: &T) -> Result<(), Found> {
-        let part = self.key.take().unwrap_or_else(|| "?".into());
+        let part = Part::Key(self.key.take().unwrap_or_else(|| "?".into()));
         self.walker.nested(part, value)
     }
     fn end(self) -> Result<(), Found> {
@@ -284,7 +299,7 @@ impl ser::SerializeStruct for Compound<'_> {
         key: &'static str,
         value: &T,
     ) -> Result<(), Found> {
-        self.walker.nested(key.to_string(), value)
+        self.walker.nested(Part::Name(key), value)
     }
     fn end(self) -> Result<(), Found> {
         Ok(())
@@ -299,7 +314,7 @@ impl ser::SerializeStructVariant for Compound<'_> {
         key: &'static str,
         value: &T,
     ) -> Result<(), Found> {
-        self.walker.nested(key.to_string(), value)
+        self.walker.nested(Part::Name(key), value)
     }
     fn end(self) -> Result<(), Found> {
         Ok(())

@@ -1,7 +1,8 @@
 //! The lane kernels of the engine: sparse-row × batch products over [`LANES`] contiguous
 //! lanes, compiled with fused multiply-adds (AVX2, AVX-512) when the CPU has them, plain
-//! multiply-add otherwise (SSE2 on x86-64), and on wasm32 written in SIMD128 f64x2 operations
-//! (module `simd128`: the web build's LTO does not vectorize). `SPORADIC_SIMD` caps the level.
+//! multiply-add otherwise (SSE2 on x86-64, SIMD128 on wasm32 as LLVM vectorizes it), and in
+//! wasm32 release builds written in f64x2 operations (module `simd128`: the web build's LTO
+//! does not vectorize). `SPORADIC_SIMD` caps the level.
 
 use super::LANES;
 use super::propagator::SparseRows;

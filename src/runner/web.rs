@@ -170,11 +170,13 @@ impl WebBackend {
                 }
                 Ok(FromWorker::Done { id, outcome }) => {
                     running.set(None);
-                    // What a job's answer costs to ship (the live-mode budget is 200 kB).
+                    // What a job's answer costs to ship (the live-mode budget is 200 kB), and
+                    // a hash of the answer alone: the message also carries the job's id, which
+                    // depends on how many jobs the page ran before, not on the answer.
+                    let hash = encode(&outcome).map_or(0, |b| fnv(&b));
                     log::info!(
-                        "worker answer for job {id}: {} bytes, fnv {:016x}",
+                        "worker answer for job {id}: {} bytes, fnv {hash:016x}",
                         bytes.len(),
-                        fnv(&bytes)
                     );
                     Some(RunnerEvent::Done { id, outcome })
                 }

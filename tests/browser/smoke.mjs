@@ -213,7 +213,8 @@ function notBlank(file, label) {
 }
 
 // 7. The same Monte-Carlo on one worker and on a pool of two (its batches shared): the same
-// bytes. 2000 paths: smaller runs (below 10⁶ path-steps) are not shared.
+// bytes. 2000 paths: smaller runs (below 10⁶ path-steps) are not shared. The hash is of the
+// answer alone (the message's job id depends on how many jobs the page ran before).
 {
   const one = await monteCarloRun(browser, base, "example1", 1, 2000);
   const pool = await monteCarloRun(browser, base, "example1", 2, 2000);

@@ -97,11 +97,11 @@ fn lanes_row_times<const FMA: bool>(row: &[(usize, f64)], s: &[f64], y: &mut [f6
 /// numbers are the generic kernel's, bit for bit. Used by release builds only: where LLVM's
 /// vectorizer runs (opt-level 2 without LTO: the tests and CI's smoke build, with debug
 /// assertions), the lane-by-lane kernel is faster (node, Example 1: 9.2e6 path-steps/s
-/// against 6.2e6 for these).
+/// against 2.8e6 for these, whose sixteen accumulators stay in memory at opt-level 2).
 #[cfg(all(target_arch = "wasm32", target_feature = "simd128"))]
 #[cfg_attr(debug_assertions, allow(dead_code))]
 mod simd128 {
-    use core::arch::wasm32::{f64x2_add, f64x2_mul, f64x2_splat, v128, v128_load, v128_store};
+    use core::arch::wasm32::{f64x2, f64x2_add, f64x2_extract_lane, f64x2_mul, f64x2_splat, v128};
 
     use super::super::propagator::SparseRows;
     use super::LANES;
@@ -109,73 +109,51 @@ mod simd128 {
     /// f64x2 vectors of a lane block.
     const VECTORS: usize = LANES / 2;
 
-    /// The k-th f64x2 of a run of lanes.
     #[inline(always)]
-    fn load(x: &[f64], k: usize) -> v128 {
-        let pair = &x[2 * k..2 * k + 2];
-        // SAFETY: `pair` holds two f64, the 16 bytes a v128 load reads; wasm's v128.load
-        // has no alignment requirement.
-        unsafe { v128_load(pair.as_ptr().cast::<v128>()) }
+    fn load(x: &[f64; LANES]) -> [v128; VECTORS] {
+        std::array::from_fn(|k| f64x2(x[2 * k], x[2 * k + 1]))
     }
 
     #[inline(always)]
-    fn store(y: &mut [f64], k: usize, v: v128) {
-        let pair = &mut y[2 * k..2 * k + 2];
-        // SAFETY: as in `load`, for a store of 16 bytes into two f64.
-        unsafe { v128_store(pair.as_mut_ptr().cast::<v128>(), v) }
-    }
-
-    /// Lanes per chunk: four f64x2 accumulators in named locals (registers). An array of
-    /// sixteen indexed in a loop stayed in memory at opt-level 2 (the tests' and the CI
-    /// smoke build's), where it ran 3× slower than the lane-by-lane kernel.
-    const CHUNK: usize = 8;
-
-    /// Four f64x2 sums of row · s over the lanes `offset..offset + CHUNK`.
-    #[inline(always)]
-    fn chunk_times(row: &[(usize, f64)], s: &[f64], offset: usize) -> [v128; 4] {
-        let zero = f64x2_splat(0.0);
-        let (mut a0, mut a1, mut a2, mut a3) = (zero, zero, zero, zero);
-        for &(j, v) in row {
-            let x = &s[j * LANES + offset..j * LANES + offset + CHUNK];
-            let v = f64x2_splat(v);
-            a0 = f64x2_add(f64x2_mul(v, load(x, 0)), a0);
-            a1 = f64x2_add(f64x2_mul(v, load(x, 1)), a1);
-            a2 = f64x2_add(f64x2_mul(v, load(x, 2)), a2);
-            a3 = f64x2_add(f64x2_mul(v, load(x, 3)), a3);
+    fn store(v: &[v128; VECTORS], y: &mut [f64; LANES]) {
+        for (k, v) in v.iter().enumerate() {
+            y[2 * k] = f64x2_extract_lane::<0>(*v);
+            y[2 * k + 1] = f64x2_extract_lane::<1>(*v);
         }
-        [a0, a1, a2, a3]
     }
 
-    /// [`super::sparse_row_times`] in f64x2.
+    /// [`super::sparse_row_times`] in f64x2: the sixteen accumulators of a lane block, one
+    /// pass over the row. (Tried at a2741f8: four named accumulators, four passes over the
+    /// row for 8 lanes each, for the opt-level-2 build; in the release worker it ran the
+    /// browser's Monte-Carlo ~1.6× slower, 0.54 → 0.85 s, and debug builds no longer use
+    /// these kernels.)
     #[inline(always)]
     pub(super) fn sparse_row_times(row: &[(usize, f64)], s: &[f64], y: &mut [f64; LANES]) {
-        for offset in (0..LANES).step_by(CHUNK) {
-            let sums = chunk_times(row, s, offset);
-            let out = &mut y[offset..offset + CHUNK];
-            for (k, v) in sums.into_iter().enumerate() {
-                store(out, k, v);
+        let mut acc = [f64x2_splat(0.0); VECTORS];
+        for &(j, v) in row {
+            let x: &[f64; LANES] = (&s[j * LANES..(j + 1) * LANES])
+                .try_into()
+                .expect("lane block");
+            let (v, x) = (f64x2_splat(v), load(x));
+            for (a, x) in acc.iter_mut().zip(x) {
+                *a = f64x2_add(f64x2_mul(v, x), *a);
             }
         }
+        store(&acc, y);
     }
 
     /// [`super::squared_norm_batch`] in f64x2.
     #[inline(always)]
     pub(super) fn squared_norm_batch(rows: &SparseRows, s: &[f64], acc: &mut [f64; LANES]) {
-        for offset in (0..LANES).step_by(CHUNK) {
-            let zero = f64x2_splat(0.0);
-            let (mut s0, mut s1, mut s2, mut s3) = (zero, zero, zero, zero);
-            for row in &rows.0 {
-                let [a0, a1, a2, a3] = chunk_times(row, s, offset);
-                s0 = f64x2_add(f64x2_mul(a0, a0), s0);
-                s1 = f64x2_add(f64x2_mul(a1, a1), s1);
-                s2 = f64x2_add(f64x2_mul(a2, a2), s2);
-                s3 = f64x2_add(f64x2_mul(a3, a3), s3);
-            }
-            let out = &mut acc[offset..offset + CHUNK];
-            for (k, v) in [s0, s1, s2, s3].into_iter().enumerate() {
-                store(out, k, v);
+        let mut sum = [f64x2_splat(0.0); VECTORS];
+        let mut y = [0.0; LANES];
+        for row in &rows.0 {
+            sparse_row_times(row, s, &mut y);
+            for (a, y) in sum.iter_mut().zip(load(&y)) {
+                *a = f64x2_add(f64x2_mul(y, y), *a);
             }
         }
+        store(&sum, acc);
     }
 }
 

@@ -350,6 +350,20 @@ pub fn encode<T: Serialize>(message: &T) -> Result<Vec<u8>, String> {
     Ok(out)
 }
 
+/// The bytes of an encoded `Done` message from its `outcome` on, what the browser's log
+/// hashes to compare answers: its CBOR starts `{"Done": {"id": <id>, "outcome": …}}`, so the
+/// answer's encoding follows the first `"outcome"` key (the whole message when there is
+/// none). Re-encoding the outcome to hash it would link every answer type's serializer into
+/// the app (+12 kB).
+pub fn answer_bytes(message: &[u8]) -> &[u8] {
+    const KEY: &[u8] = b"\x67outcome";
+    message
+        .windows(KEY.len())
+        .take(32)
+        .position(|w| w == KEY)
+        .map_or(message, |at| &message[at..])
+}
+
 /// Decodes a message received from `postMessage`.
 pub fn decode<T: for<'de> Deserialize<'de>>(bytes: &[u8]) -> Result<T, String> {
     ciborium::from_reader(bytes).map_err(|e| e.to_string())
@@ -401,6 +415,40 @@ mod tests {
             .expect("encodes");
             let _: ToWorker = decode(&request).expect("decodes");
         }
+    }
+
+    /// The answer's bytes of a `Done` message do not depend on its job id (the browser test
+    /// compares their hash between jobs of one page), and are the outcome's own encoding.
+    #[test]
+    fn the_answer_bytes_of_a_done_message_are_the_same_for_any_job_id() {
+        let (scenario, _) = Scenario::from_json(include_str!("../../assets/presets/example1.json"))
+            .expect("preset");
+        let mut sent = Vec::new();
+        serve(3, &Job::Check { scenario }, &CancelToken::new(), &mut |m| {
+            sent.push(m)
+        });
+        let Some(FromWorker::Done { outcome, .. }) = sent.pop() else {
+            panic!("an answer")
+        };
+        let own = encode(&outcome).expect("encodes");
+        let mut answers = Vec::new();
+        for id in [3, 4, 23, 24, 300, 70_000, u64::MAX] {
+            let message = encode(&FromWorker::Done {
+                id,
+                outcome: outcome.clone(),
+            })
+            .expect("encodes");
+            let answer = answer_bytes(&message).to_vec();
+            assert!(
+                answer.len() < message.len(),
+                "id {id}: the key was not found"
+            );
+            answers.push(answer);
+        }
+        assert!(answers.iter().all(|a| *a == answers[0]));
+        // After the key comes the outcome's own encoding, the message's last bytes.
+        assert!(answers[0].ends_with(&own));
+        assert_eq!(answers[0].len(), own.len() + 8);
     }
 
     /// The encoded outcome of the `Done` among a worker's messages.

@@ -173,7 +173,7 @@ impl WebBackend {
                     // What a job's answer costs to ship (the live-mode budget is 200 kB), and
                     // a hash of the answer alone: the message also carries the job's id, which
                     // depends on how many jobs the page ran before, not on the answer.
-                    let hash = encode(&outcome).map_or(0, |b| fnv(&b));
+                    let hash = fnv(super::protocol::answer_bytes(&bytes));
                     log::info!(
                         "worker answer for job {id}: {} bytes, fnv {hash:016x}",
                         bytes.len(),

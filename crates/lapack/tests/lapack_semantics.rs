@@ -724,3 +724,75 @@ fn empty_systems_return_at_once() {
     unsafe { dgesv(0, 3, &mut a, 1, &mut ipiv, &mut b, 1, &mut info) };
     assert_eq!(info, 0);
 }
+
+/// The eigenvalues-only path (clarabel's step lengths) agrees with the eigenvector path on
+/// matrices that stress an eigenvalue iteration: zero, scaled identities (every
+/// eigenvalue repeated), already diagonal or tridiagonal, graded over 20 orders of magnitude,
+/// nearly rank-one, and random ones up to the size of the largest LMI block (n = 40).
+#[test]
+fn syevr_eigenvalues_only_agree_with_the_vector_path_on_structured_matrices() {
+    let mut rng = Rng(11);
+    let mut cases: Vec<(String, usize, Vec<f64>)> = Vec::new();
+    for n in [1, 2, 3, 9, 20, 40] {
+        let r = rng.fill(n * n);
+        let sym = |f: &dyn Fn(usize, usize) -> f64| -> Vec<f64> {
+            (0..n * n).map(|k| f(k % n, k / n)).collect()
+        };
+        cases.push((format!("zero {n}"), n, vec![0.0; n * n]));
+        cases.push((
+            format!("3·I {n}"),
+            n,
+            sym(&|i, j| if i == j { 3.0 } else { 0.0 }),
+        ));
+        cases.push((
+            format!("diagonal {n}"),
+            n,
+            sym(&|i, j| if i == j { r[i] - 0.5 } else { 0.0 }),
+        ));
+        cases.push((
+            format!("tridiagonal {n}"),
+            n,
+            sym(&|i, j| match i.abs_diff(j) {
+                0 => 2.0,
+                1 => -1.0,
+                _ => 0.0,
+            }),
+        ));
+        cases.push((
+            format!("graded {n}"),
+            n,
+            sym(&|i, j| {
+                let s = |k: usize| 10f64.powf(10.0 - 20.0 * k as f64 / n.max(2) as f64);
+                (r[i.min(j) * n + i.max(j)] - 0.5) * s(i) * s(j)
+            }),
+        ));
+        cases.push((
+            format!("nearly rank one {n}"),
+            n,
+            sym(&|i, j| r[i] * r[j] + if i == j { 1e-13 } else { 0.0 }),
+        ));
+        cases.push((
+            format!("random {n}"),
+            n,
+            sym(&|i, j| r[i.min(j) * n + i.max(j)] - 0.5),
+        ));
+    }
+    for (what, n, a) in cases {
+        for &uplo in b"UL" {
+            let (w, _, info) = syevr_all(&a, n, n, uplo, b'V');
+            let (w_only, _, info_only) = syevr_all(&a, n, n, uplo, b'N');
+            assert_eq!((info, info_only), (0, 0), "{what}");
+            assert!(w_only.windows(2).all(|p| p[0] <= p[1]), "{what}: ascending");
+            let norm = a
+                .iter()
+                .map(|x| x.abs())
+                .fold(0.0, f64::max)
+                .max(f64::MIN_POSITIVE);
+            let err = max_abs_diff(&w, &w_only);
+            assert!(
+                err <= 1e-13 * norm * n as f64,
+                "{what}: {err:e} against ‖A‖ {norm:e}"
+            );
+        }
+    }
+}

@@ -6,7 +6,9 @@ fn main() {
     use std::cell::RefCell;
     use std::rc::Rc;
 
-    use sporadic::runner::protocol::{FromWorker, ToWorker, WorkerState, decode, encode};
+    use sporadic::runner::protocol::{
+        FromWorker, ToWorker, WorkerState, decode, encode, transferable,
+    };
     use wasm_bindgen::JsCast as _;
     use wasm_bindgen::prelude::*;
 
@@ -30,8 +32,9 @@ fn main() {
         let sent = encode(&m)
             .map_err(|e| format!("the worker could not encode its answer: {e}"))
             .and_then(|bytes| {
+                let (array, transfer) = transferable(&bytes);
                 reply
-                    .post_message(&js_sys::Uint8Array::from(bytes.as_slice()))
+                    .post_message_with_transfer(&array, &transfer)
                     .map_err(|e| format!("the worker could not post its answer: {e:?}"))
             });
         if let Err(message) = sent {

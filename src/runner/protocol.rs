@@ -364,6 +364,16 @@ pub fn answer_bytes(message: &[u8]) -> &[u8] {
         .map_or(message, |at| &message[at..])
 }
 
+/// A message's bytes in a fresh JS buffer, and the transfer list that hands that buffer to
+/// `postMessage` (the receiver gets it without a structured-clone copy: a Monte-Carlo share
+/// is ~17 MB, whose clone took ~20–30 ms of the sender's time).
+#[cfg(target_arch = "wasm32")]
+pub fn transferable(bytes: &[u8]) -> (js_sys::Uint8Array, js_sys::Array) {
+    let array = js_sys::Uint8Array::from(bytes);
+    let transfer = js_sys::Array::of1(&array.buffer());
+    (array, transfer)
+}
+
 /// Decodes a message received from `postMessage`.
 pub fn decode<T: for<'de> Deserialize<'de>>(bytes: &[u8]) -> Result<T, String> {
     ciborium::from_reader(bytes).map_err(|e| e.to_string())

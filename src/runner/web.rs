@@ -25,7 +25,7 @@ use web_sys::{ErrorEvent, MessageEvent, Worker, WorkerOptions, WorkerType};
 use sporadic_core::job::Job;
 use sporadic_core::{CurvePointSearch, Progress, SimulationShare};
 
-use super::protocol::{FromWorker, Request, ToWorker, decode, encode, event_of};
+use super::protocol::{FromWorker, Request, ToWorker, decode, encode, event_of, transferable};
 use super::{Backend, RunnerEvent};
 
 /// The script Trunk generates next to the worker's wasm.
@@ -261,10 +261,8 @@ impl WebBackend {
         }
         for (id, bytes) in std::mem::take(&mut self.pending_raw) {
             self.running.set(Some(id));
-            if let Err(e) = live
-                .worker
-                .post_message(&js_sys::Uint8Array::from(bytes.as_slice()))
-            {
+            let (array, transfer) = transferable(&bytes);
+            if let Err(e) = live.worker.post_message_with_transfer(&array, &transfer) {
                 self.running.set(None);
                 self.inbox.borrow_mut().push(RunnerEvent::Failed {
                     id,
@@ -278,8 +276,9 @@ impl WebBackend {
                     if is_run {
                         self.running.set(Some(id));
                     }
+                    let (array, transfer) = transferable(&bytes);
                     live.worker
-                        .post_message(&js_sys::Uint8Array::from(bytes.as_slice()))
+                        .post_message_with_transfer(&array, &transfer)
                         .err()
                         .map(|e| format!("posting to the worker: {e:?}"))
                 }
@@ -425,9 +424,8 @@ impl WebBackend {
             let (Some(live), Some(bytes)) = (&h.live, h.pending.take()) else {
                 continue;
             };
-            if let Err(e) = live
-                .worker
-                .post_message(&js_sys::Uint8Array::from(bytes.as_slice()))
+            let (array, transfer) = transferable(&bytes);
+            if let Err(e) = live.worker.post_message_with_transfer(&array, &transfer)
                 && let Some(id) = h.running.take()
             {
                 self.inbox.borrow_mut().push(RunnerEvent::Failed {

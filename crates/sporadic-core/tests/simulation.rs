@@ -189,7 +189,9 @@ fn results_are_bit_identical_whatever_the_number_of_threads() {
 
 /// A browser pool shares a Monte-Carlo's batches between workers: any partition (more parts
 /// than batches included, shares arriving in any order) assembles to the whole run's answer,
-/// bit for bit, baseline and displayed paths included.
+/// bit for bit, baseline and displayed paths included. The whole run computes its statistics
+/// as the engine goes, a chunk of grid times at a time (501 times here: a full chunk and a
+/// partial one, the late half starting inside the first), the pool's from every path's e_p.
 #[test]
 fn a_monte_carlo_shared_by_any_pool_is_the_whole_run_bit_for_bit() {
     use sporadic_core::job::{Job, JobOutput, assemble_simulation, simulation_share};

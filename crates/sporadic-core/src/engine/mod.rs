@@ -274,102 +274,150 @@ impl Recorder<'_> {
     }
 }
 
-/// Simulates one batch, compiled for the best instruction set the CPU has (the arithmetic
-/// differs only by fused multiply-adds; the batch partition never depends on it).
-fn run_batch(
-    req: &EngineRequest<'_>,
-    prop: &Propagator,
-    out: &Readouts,
-    norms: &[SparseRows],
+/// One batch of paths `first..first + count` (count ≤ [`LANES`]) in flight: the state at the
+/// grid time it has reached and what its displayed paths have recorded. The run records its
+/// grid times in order, in as many calls as the caller likes ([`BatchRun::record_times`]):
+/// all at once for a share, a chunk at a time when the statistics are computed as the
+/// engine goes ([`run_engine_streaming`]); the numbers are the same.
+struct BatchRun<'r, 'a> {
+    req: &'r EngineRequest<'a>,
+    prop: &'r Propagator,
+    out: &'r Readouts,
+    norms: &'r [SparseRows],
     first: usize,
     count: usize,
-) -> EngineOutput {
-    #[cfg(target_arch = "x86_64")]
-    {
-        let level = simd_level();
-        if level >= SimdLevel::Avx512 {
-            // SAFETY: `simd_level` checked that the CPU has the features.
-            return unsafe { run_batch_avx512(req, prop, out, norms, first, count) };
+    /// The next grid time to record (the state is at the one before, or at 0 before any).
+    next_time: usize,
+    s: Vec<f64>,
+    next: Vec<f64>,
+    /// Each lane's next sample.
+    cursor: Vec<usize>,
+    displayed_here: Vec<usize>,
+    displayed: Vec<DisplayedPath>,
+    column: Vec<f64>,
+    correction: Vec<f64>,
+    scratch: Vec<f64>,
+    pending: Vec<PendingJump>,
+}
+
+impl<'r, 'a> BatchRun<'r, 'a> {
+    fn new(
+        req: &'r EngineRequest<'a>,
+        prop: &'r Propagator,
+        out: &'r Readouts,
+        norms: &'r [SparseRows],
+        first: usize,
+        count: usize,
+    ) -> Self {
+        let (d, p, steps) = (prop.d, prop.p, req.steps);
+        let mut s = vec![0.0; d * LANES];
+        for i in 0..d {
+            s[i * LANES..i * LANES + count].fill(req.initial_state[i]);
         }
-        if level >= SimdLevel::Avx2 {
-            // SAFETY: as above.
-            return unsafe { run_batch_avx2(req, prop, out, norms, first, count) };
+        let displayed_here: Vec<usize> =
+            (0..count).filter(|&l| first + l < req.displayed).collect();
+        let displayed = displayed_here
+            .iter()
+            .map(|&l| DisplayedPath {
+                index: first + l,
+                sample_times: req.events[first + l].times.clone(),
+                e_p: Vec::with_capacity(steps + 1),
+                e_p_hat: Vec::with_capacity(steps + 1),
+                y_p: Vec::with_capacity(steps + 1),
+                y_w: Vec::with_capacity(steps + 1),
+                u: Vec::with_capacity(steps + 1),
+                x_p: Vec::with_capacity(steps + 1),
+                jumps: Vec::new(),
+            })
+            .collect();
+        Self {
+            req,
+            prop,
+            out,
+            norms,
+            first,
+            count,
+            next_time: 0,
+            s,
+            next: vec![0.0; d * LANES],
+            cursor: vec![0usize; count],
+            displayed_here,
+            displayed,
+            column: vec![0.0; d],
+            correction: vec![0.0; d],
+            scratch: vec![0.0; d * p],
+            pending: Vec::new(),
         }
     }
-    run_batch_impl::<false>(req, prop, out, norms, first, count)
-}
 
-#[cfg(target_arch = "x86_64")]
-#[target_feature(enable = "avx512f,avx2,fma")]
-fn run_batch_avx512(
-    req: &EngineRequest<'_>,
-    prop: &Propagator,
-    out: &Readouts,
-    norms: &[SparseRows],
-    first: usize,
-    count: usize,
-) -> EngineOutput {
-    run_batch_impl::<true>(req, prop, out, norms, first, count)
-}
-
-#[cfg(target_arch = "x86_64")]
-#[target_feature(enable = "avx2,fma")]
-fn run_batch_avx2(
-    req: &EngineRequest<'_>,
-    prop: &Propagator,
-    out: &Readouts,
-    norms: &[SparseRows],
-    first: usize,
-    count: usize,
-) -> EngineOutput {
-    run_batch_impl::<true>(req, prop, out, norms, first, count)
-}
-
-/// Simulates one batch of paths `first..first + count` (count ≤ LANES).
-#[inline(always)]
-fn run_batch_impl<const FMA: bool>(
-    req: &EngineRequest<'_>,
-    prop: &Propagator,
-    out: &Readouts,
-    norms: &[SparseRows],
-    first: usize,
-    count: usize,
-) -> EngineOutput {
-    let (d, p, steps, h) = (prop.d, prop.p, req.steps, req.step);
-    let mut s = vec![0.0; d * LANES];
-    let mut next = vec![0.0; d * LANES];
-    for i in 0..d {
-        s[i * LANES..i * LANES + count].fill(req.initial_state[i]);
+    /// e_p of the batch's lanes per time, the values one grid time holds.
+    fn stride(&self) -> usize {
+        self.count * self.prop.p
     }
-    // e_p of the batch as [time][lane][component], transposed to path order at the end.
-    let stride = count * p;
-    let mut e_p_time = vec![0.0; (steps + 1) * stride];
-    let mut norm_time = vec![0.0; (steps + 1) * norms.len()];
-    let recorder = Recorder {
-        out,
-        norms,
-        count,
-        p,
-    };
-    let mut cursor = vec![0usize; count];
-    let displayed_here: Vec<usize> = (0..count).filter(|&l| first + l < req.displayed).collect();
-    let mut displayed: Vec<DisplayedPath> = displayed_here
-        .iter()
-        .map(|&l| DisplayedPath {
-            index: first + l,
-            sample_times: req.events[first + l].times.clone(),
-            e_p: Vec::with_capacity(steps + 1),
-            e_p_hat: Vec::with_capacity(steps + 1),
-            y_p: Vec::with_capacity(steps + 1),
-            y_w: Vec::with_capacity(steps + 1),
-            u: Vec::with_capacity(steps + 1),
-            x_p: Vec::with_capacity(steps + 1),
-            jumps: Vec::new(),
-        })
-        .collect();
-    let record_displayed = |s: &[f64], displayed: &mut [DisplayedPath]| {
-        for (dp, &l) in displayed.iter_mut().zip(&displayed_here) {
-            let col = DVector::from_fn(d, |i, _| s[i * LANES + l]);
+
+    /// Records the grid times `times` (the next ones, in order) into `e_p`, laid out
+    /// [time − times.start][lane][component], and the per-time sums of the squared norms
+    /// into `norm_sums`, [time − times.start][read-out]; compiled for the best instruction
+    /// set the CPU has (the arithmetic differs only by fused multiply-adds; the batch
+    /// partition never depends on it).
+    fn record_times(
+        &mut self,
+        times: std::ops::Range<usize>,
+        e_p: &mut [f64],
+        norm_sums: &mut [f64],
+    ) {
+        #[cfg(target_arch = "x86_64")]
+        {
+            let level = simd_level();
+            if level >= SimdLevel::Avx512 {
+                // SAFETY: `simd_level` checked that the CPU has the features.
+                return unsafe { record_times_avx512(self, times, e_p, norm_sums) };
+            }
+            if level >= SimdLevel::Avx2 {
+                // SAFETY: as above.
+                return unsafe { record_times_avx2(self, times, e_p, norm_sums) };
+            }
+        }
+        self.record_times_impl::<false>(times, e_p, norm_sums)
+    }
+
+    #[inline(always)]
+    fn record_times_impl<const FMA: bool>(
+        &mut self,
+        times: std::ops::Range<usize>,
+        e_p: &mut [f64],
+        norm_sums: &mut [f64],
+    ) {
+        debug_assert_eq!(
+            times.start, self.next_time,
+            "grid times are recorded in order"
+        );
+        let (stride, nn) = (self.stride(), self.norms.len());
+        let recorder = Recorder {
+            out: self.out,
+            norms: self.norms,
+            count: self.count,
+            p: self.prop.p,
+        };
+        for (k, t) in times.clone().enumerate() {
+            if t > 0 {
+                self.step::<FMA>(t - 1);
+            }
+            recorder.record::<FMA>(
+                &self.s,
+                &mut e_p[k * stride..(k + 1) * stride],
+                &mut norm_sums[k * nn..(k + 1) * nn],
+            );
+            self.record_displayed();
+        }
+        self.next_time = times.end;
+    }
+
+    /// The displayed paths' full records at the current grid time.
+    fn record_displayed(&mut self) {
+        let (d, out) = (self.prop.d, self.out);
+        for (dp, &l) in self.displayed.iter_mut().zip(&self.displayed_here) {
+            let col = DVector::from_fn(d, |i, _| self.s[i * LANES + l]);
             let y_p = rows_of_vec(&out.y_p, &col);
             let y_w = rows_of_vec(&out.y_w, &col);
             dp.e_p
@@ -380,20 +428,32 @@ fn run_batch_impl<const FMA: bool>(
             dp.u.push(rows_of_vec(&out.u, &col));
             dp.x_p.push(rows_of_vec(&out.x_p, &col));
         }
-    };
-    recorder.record::<FMA>(&s, &mut e_p_time[..stride], &mut norm_time[..norms.len()]);
-    record_displayed(&s, &mut displayed);
-    let mut column = vec![0.0; d];
-    let mut correction = vec![0.0; d];
-    let mut scratch = vec![0.0; d * p];
-    let mut pending: Vec<PendingJump> = Vec::new();
-    for j in 0..steps {
+    }
+
+    /// Grid step j: the state from t_j to t_{j+1}, exact through the samples in (t_j, t_{j+1}].
+    #[inline(always)]
+    fn step<const FMA: bool>(&mut self, j: usize) {
+        let (req, prop, out) = (self.req, self.prop, self.out);
+        let (d, p, steps, h) = (prop.d, prop.p, req.steps, req.step);
+        let (first, count) = (self.first, self.count);
         let t0 = j as f64 * h;
         let t1 = if j + 1 == steps {
             req.horizon
         } else {
             (j + 1) as f64 * h
         };
+        let Self {
+            s,
+            next,
+            cursor,
+            displayed_here,
+            displayed,
+            column,
+            correction,
+            scratch,
+            pending,
+            ..
+        } = self;
         // Samples in (t0, t1]: their jumps Δ_i, computed from s(t0) before the batch step.
         pending.clear();
         for l in 0..count {
@@ -417,21 +477,16 @@ fn run_batch_impl<const FMA: bool>(
                 events.noise_of(sample, p, &mut noise);
                 let tau = (time - t0).clamp(0.0, h);
                 let mut delta = [0.0; MAX_OUTPUTS];
-                prop.rows_times(tau, &column, &mut delta[..p]);
+                prop.rows_times(tau, column, &mut delta[..p]);
                 for earlier in &pending[first_pending..] {
                     prop.inter_times(tau - earlier.tau, &earlier.delta[..p], &mut delta[..p]);
                 }
                 // Only displayed paths need the full state at the sample.
                 if let Some(k) = displayed_here.iter().position(|&x| x == l) {
-                    let mut before = prop.full_times(tau, &DVector::from_column_slice(&column));
+                    let mut before = prop.full_times(tau, &DVector::from_column_slice(column));
                     for earlier in &pending[first_pending..] {
                         let mut add = vec![0.0; d];
-                        prop.cols_times(
-                            tau - earlier.tau,
-                            &earlier.delta[..p],
-                            &mut add,
-                            &mut scratch,
-                        );
+                        prop.cols_times(tau - earlier.tau, &earlier.delta[..p], &mut add, scratch);
                         before += DVector::from_vec(add);
                     }
                     let mut after = before.clone();
@@ -460,7 +515,7 @@ fn run_batch_impl<const FMA: bool>(
                 });
             }
         }
-        step_batch::<FMA>(&prop.phi, &s, &mut next);
+        step_batch::<FMA>(&prop.phi, s, next);
         let mut i = 0;
         while i < pending.len() {
             let lane = pending[i].lane;
@@ -469,8 +524,8 @@ fn run_batch_impl<const FMA: bool>(
                 prop.cols_times(
                     h - pending[i].tau,
                     &pending[i].delta[..p],
-                    &mut correction,
-                    &mut scratch,
+                    correction,
+                    scratch,
                 );
                 i += 1;
             }
@@ -478,32 +533,58 @@ fn run_batch_impl<const FMA: bool>(
                 next[r * LANES + lane] += c;
             }
         }
-        std::mem::swap(&mut s, &mut next);
-        let k = j + 1;
-        recorder.record::<FMA>(
-            &s,
-            &mut e_p_time[k * stride..(k + 1) * stride],
-            &mut norm_time[k * norms.len()..(k + 1) * norms.len()],
-        );
-        record_displayed(&s, &mut displayed);
+        std::mem::swap(s, next);
     }
-    let squared_norm_sums = (0..norms.len())
-        .map(|k| {
-            (0..=steps)
-                .map(|t| norm_time[t * norms.len() + k])
-                .collect()
-        })
+}
+
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "avx512f,avx2,fma")]
+fn record_times_avx512(
+    run: &mut BatchRun<'_, '_>,
+    times: std::ops::Range<usize>,
+    e_p: &mut [f64],
+    norm_sums: &mut [f64],
+) {
+    run.record_times_impl::<true>(times, e_p, norm_sums)
+}
+
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "avx2,fma")]
+fn record_times_avx2(
+    run: &mut BatchRun<'_, '_>,
+    times: std::ops::Range<usize>,
+    e_p: &mut [f64],
+    norm_sums: &mut [f64],
+) {
+    run.record_times_impl::<true>(times, e_p, norm_sums)
+}
+
+/// Simulates one batch of paths `first..first + count` over the whole grid.
+fn run_batch(
+    req: &EngineRequest<'_>,
+    prop: &Propagator,
+    out: &Readouts,
+    norms: &[SparseRows],
+    first: usize,
+    count: usize,
+) -> EngineOutput {
+    let mut run = BatchRun::new(req, prop, out, norms, first, count);
+    let (times, stride, nn) = (req.steps + 1, run.stride(), norms.len());
+    let mut e_p_time = vec![0.0; times * stride];
+    let mut norm_time = vec![0.0; times * nn];
+    run.record_times(0..times, &mut e_p_time, &mut norm_time);
+    let squared_norm_sums = (0..nn)
+        .map(|k| (0..times).map(|t| norm_time[t * nn + k]).collect())
         .collect();
-    let e_p = EpSamples {
-        batches: vec![e_p_time],
-        paths: count,
-        steps,
-        p,
-    };
     EngineOutput {
-        e_p,
+        e_p: EpSamples {
+            batches: vec![e_p_time],
+            paths: count,
+            steps: req.steps,
+            p: prop.p,
+        },
         squared_norm_sums,
-        displayed,
+        displayed: run.displayed,
     }
 }
 
@@ -593,6 +674,166 @@ pub fn run_engine_share(
     Ok(EngineShare {
         first_batch,
         batches: results.into_iter().collect::<Result<Vec<_>>>()?,
+    })
+}
+
+/// Grid times the streaming engine runs between two rounds of statistics (a multiple of
+/// [`statistics::TIME_BLOCK`]): 2000 paths × 256 times of e_p are 4 MB, reused chunk after
+/// chunk.
+const STREAM_CHUNK: usize = 256;
+
+/// A batch of the streaming engine with its chunk's records: e_p as [time][lane][component],
+/// the squared norms' sums as [time][read-out].
+struct ChunkedBatch<'r, 'a> {
+    run: BatchRun<'r, 'a>,
+    e_p: Vec<f64>,
+    norm_sums: Vec<f64>,
+}
+
+/// A whole run reduced to what a report needs: the per-time statistics of e_p, the sums of
+/// the squared norms and the displayed paths.
+#[derive(Clone, Debug, PartialEq)]
+pub struct EngineSummary {
+    pub statistics: statistics::PathStatistics,
+    /// Σ over paths of each squared norm, per time (in path order).
+    pub squared_norm_sums: Vec<Vec<f64>>,
+    pub displayed: Vec<DisplayedPath>,
+}
+
+impl EngineSummary {
+    /// The summary of a run whose every path's e_p is at hand (a pool's merged shares).
+    pub fn of(output: EngineOutput) -> Self {
+        Self {
+            statistics: statistics::statistics(&output.e_p),
+            squared_norm_sums: output.squared_norm_sums,
+            displayed: output.displayed,
+        }
+    }
+}
+
+/// Runs all paths and computes their statistics as it goes, [`STREAM_CHUNK`] grid times at a
+/// time: every batch records a chunk (on `threads` threads), the statistics take it, the
+/// chunk's memory serves the next. The answer is [`EngineSummary::of`] [`run_engine`]'s, bit
+/// for bit, without the run's whole e_p in memory (paths × steps × p values: 96 MB for
+/// 2000 paths × 6000 steps, whose first touch, page faults and zeroing by the kernel, was
+/// ~12 % of a `simulate`).
+pub fn run_engine_streaming(
+    req: &EngineRequest<'_>,
+    threads: usize,
+    cancel: &CancelToken,
+    progress: &mut dyn FnMut(Progress),
+    label: &str,
+) -> Result<EngineSummary> {
+    if req.steps == 0 || req.paths == 0 {
+        return Err(CoreError::Invalid {
+            field: "simulation".into(),
+            message: "needs at least one path and one step".into(),
+        });
+    }
+    let prop = Propagator::new(req.closed_loop, req.step)?;
+    let out = readouts(req.closed_loop);
+    let norms: Vec<SparseRows> = req
+        .squared_norms
+        .iter()
+        .map(|(_, m)| SparseRows::of(m))
+        .collect();
+    let (p, nn, times) = (prop.p, norms.len(), req.steps + 1);
+    let chunk = STREAM_CHUNK.min(times);
+    let runs: Vec<std::sync::Mutex<ChunkedBatch<'_, '_>>> = (0..batch_count(req.paths))
+        .map(|b| {
+            let first = b * LANES;
+            let run = BatchRun::new(
+                req,
+                &prop,
+                &out,
+                &norms,
+                first,
+                LANES.min(req.paths - first),
+            );
+            std::sync::Mutex::new(ChunkedBatch {
+                e_p: vec![0.0; chunk * run.stride()],
+                norm_sums: vec![0.0; chunk * nn],
+                run,
+            })
+        })
+        .collect();
+    let mut builder = statistics::StatisticsBuilder::new(req.paths, req.steps, p);
+    let mut sums = vec![vec![0.0; times]; nn];
+    let mut e_p = EpSamples {
+        batches: Vec::with_capacity(runs.len()),
+        paths: req.paths,
+        steps: 0,
+        p,
+    };
+    for start in (0..times).step_by(chunk) {
+        cancel.check()?;
+        let range = start..(start + chunk).min(times);
+        crate::parallel::map_indexed(
+            runs.len(),
+            threads,
+            |b| {
+                // A cancelled run stops at its next batch (the chunk is then abandoned); a
+                // poisoned lock is a panic in another batch, which `map_indexed` re-raises.
+                if cancel.check().is_err() {
+                    return;
+                }
+                if let Ok(mut guard) = runs[b].lock() {
+                    let ChunkedBatch {
+                        run,
+                        e_p,
+                        norm_sums,
+                    } = &mut *guard;
+                    run.record_times(range.clone(), e_p, norm_sums);
+                }
+            },
+            &mut |_, _| {},
+        );
+        cancel.check()?;
+        // The batches' sums are added in batch order, as `merge_shares` adds them.
+        e_p.batches.clear();
+        for b in &runs {
+            let mut guard = b
+                .lock()
+                .map_err(|_| CoreError::Internal("a batch of the Monte-Carlo panicked".into()))?;
+            for (k, sum) in sums.iter_mut().enumerate() {
+                for (t, acc) in range.clone().zip(&mut sum[range.clone()]) {
+                    *acc += guard.norm_sums[(t - range.start) * nn + k];
+                }
+            }
+            e_p.batches.push(std::mem::take(&mut guard.e_p));
+        }
+        e_p.steps = range.len() - 1;
+        builder.add(&e_p, range.start);
+        for (b, buffer) in runs.iter().zip(e_p.batches.drain(..)) {
+            if let Ok(mut guard) = b.lock() {
+                guard.e_p = buffer;
+            }
+        }
+        progress(Progress {
+            fraction: range.end as f64 / times as f64,
+            message: format!(
+                "{label}: {} paths to t = {:.4} of {} s",
+                req.paths,
+                if range.end == times {
+                    req.horizon
+                } else {
+                    (range.end - 1) as f64 * req.step
+                },
+                req.horizon
+            ),
+        });
+    }
+    let mut displayed = Vec::new();
+    for b in runs {
+        let batch = b
+            .into_inner()
+            .map_err(|_| CoreError::Internal("a batch of the Monte-Carlo panicked".into()))?;
+        displayed.extend(batch.run.displayed);
+    }
+    Ok(EngineSummary {
+        statistics: builder.finish(),
+        squared_norm_sums: sums,
+        displayed,
     })
 }
 

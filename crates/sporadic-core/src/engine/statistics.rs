@@ -171,97 +171,150 @@ pub(crate) const TIME_BLOCK: usize = 32;
 /// throughput instead (vector lanes over the times). That made the statistics about twice
 /// as fast; the quantiles' selections are what remains.
 pub fn statistics(e_p: &EpSamples) -> PathStatistics {
-    let (paths, steps, p) = (e_p.paths, e_p.steps, e_p.p);
-    let n = paths as f64;
-    let times = steps + 1;
-    let mut mean = Vec::with_capacity(times);
-    let mut stderr = Vec::with_capacity(times);
-    let (mut q05, mut q50, mut q95) = (
-        Vec::with_capacity(times),
-        Vec::with_capacity(times),
-        Vec::with_capacity(times),
-    );
-    let mut keys = Vec::with_capacity(paths);
-    let (mut late_sum, mut late_count) = (0.0, 0usize);
-    let mut ms = Vec::with_capacity(times);
-    let mut ms_se = Vec::with_capacity(times);
-    // [path][time in the block], the block's e_p of one component and Σ_r e_p,r².
-    let mut tile = vec![0.0; paths * TIME_BLOCK];
-    let mut squares = vec![0.0; paths * TIME_BLOCK];
-    // Per component: Σ_paths e_p,r² at each time of the block (for the late RMS).
-    let mut late_parts = vec![[0.0; TIME_BLOCK]; p];
-    for t0 in (0..times).step_by(TIME_BLOCK) {
-        let block = TIME_BLOCK.min(times - t0);
-        squares.fill(0.0);
-        let mut rows: Vec<[Vec<f64>; 5]> = (0..block).map(|_| Default::default()).collect();
-        for (r, late_part) in late_parts.iter_mut().enumerate() {
-            e_p.tile(t0, block, r, &mut tile);
-            for (s, v) in squares.iter_mut().zip(&tile) {
-                *s += v * v;
+    let mut builder = StatisticsBuilder::new(e_p.paths, e_p.steps, e_p.p);
+    builder.add(e_p, 0);
+    builder.finish()
+}
+
+/// [`statistics`] a stretch of grid times at a time, in order (the engine's chunks of
+/// [`super::run_engine_streaming`]): the same numbers, without holding every path's e_p.
+pub(crate) struct StatisticsBuilder {
+    paths: usize,
+    steps: usize,
+    p: usize,
+    mean: Vec<Vec<f64>>,
+    stderr: Vec<Vec<f64>>,
+    q05: Vec<Vec<f64>>,
+    q50: Vec<Vec<f64>>,
+    q95: Vec<Vec<f64>>,
+    keys: Vec<i64>,
+    late_sum: f64,
+    late_count: usize,
+    ms: Vec<f64>,
+    ms_se: Vec<f64>,
+    /// [path][time in the block], the block's e_p of one component and Σ_r e_p,r².
+    tile: Vec<f64>,
+    squares: Vec<f64>,
+    /// Per component: Σ_paths e_p,r² at each time of the block (for the late RMS).
+    late_parts: Vec<[f64; TIME_BLOCK]>,
+}
+
+impl StatisticsBuilder {
+    /// For a run of `paths` paths over grid times 0..=`steps` with `p` components.
+    pub(crate) fn new(paths: usize, steps: usize, p: usize) -> Self {
+        let times = steps + 1;
+        Self {
+            paths,
+            steps,
+            p,
+            mean: Vec::with_capacity(times),
+            stderr: Vec::with_capacity(times),
+            q05: Vec::with_capacity(times),
+            q50: Vec::with_capacity(times),
+            q95: Vec::with_capacity(times),
+            keys: Vec::with_capacity(paths),
+            late_sum: 0.0,
+            late_count: 0,
+            ms: Vec::with_capacity(times),
+            ms_se: Vec::with_capacity(times),
+            tile: vec![0.0; paths * TIME_BLOCK],
+            squares: vec![0.0; paths * TIME_BLOCK],
+            late_parts: vec![[0.0; TIME_BLOCK]; p],
+        }
+    }
+
+    /// Adds the grid times of `e_p` (all the run's paths), which are the run's times
+    /// `first_time..=first_time + e_p.steps`: the next ones after those added so far.
+    pub(crate) fn add(&mut self, e_p: &EpSamples, first_time: usize) {
+        debug_assert_eq!(first_time, self.ms.len(), "times are added in order");
+        let (paths, steps) = (self.paths, self.steps);
+        let n = paths as f64;
+        let times = e_p.steps + 1;
+        let Self {
+            tile,
+            squares,
+            late_parts,
+            keys,
+            ..
+        } = self;
+        for t0 in (0..times).step_by(TIME_BLOCK) {
+            let block = TIME_BLOCK.min(times - t0);
+            squares.fill(0.0);
+            let mut rows: Vec<[Vec<f64>; 5]> = (0..block).map(|_| Default::default()).collect();
+            for (r, late_part) in late_parts.iter_mut().enumerate() {
+                e_p.tile(t0, block, r, tile);
+                for (s, v) in squares.iter_mut().zip(tile.iter()) {
+                    *s += v * v;
+                }
+                let sums = column_sums(tile, paths, |v, _| v);
+                let m: [f64; TIME_BLOCK] = std::array::from_fn(|k| sums[k] / n);
+                let deviations = column_sums(tile, paths, |v, k| (v - m[k]) * (v - m[k]));
+                *late_part = column_sums(tile, paths, |v, _| v * v);
+                for (k, row) in rows.iter_mut().enumerate() {
+                    let var = if paths > 1 {
+                        deviations[k] / (n - 1.0)
+                    } else {
+                        0.0
+                    };
+                    keys.clear();
+                    keys.extend(
+                        tile[k..]
+                            .iter()
+                            .step_by(TIME_BLOCK)
+                            .map(|&v| total_order_key(v)),
+                    );
+                    let [a, b, c] = quantiles_by_selection(keys, [0.05, 0.50, 0.95]);
+                    for (column, value) in row.iter_mut().zip([m[k], (var / n).sqrt(), a, b, c]) {
+                        column.push(value);
+                    }
+                }
             }
-            let sums = column_sums(&tile, paths, |v, _| v);
-            let m: [f64; TIME_BLOCK] = std::array::from_fn(|k| sums[k] / n);
-            let deviations = column_sums(&tile, paths, |v, k| (v - m[k]) * (v - m[k]));
-            *late_part = column_sums(&tile, paths, |v, _| v * v);
-            for (k, row) in rows.iter_mut().enumerate() {
-                let var = if paths > 1 {
-                    deviations[k] / (n - 1.0)
+            let square_sums = column_sums(squares, paths, |s, _| s);
+            let m2: [f64; TIME_BLOCK] = std::array::from_fn(|k| square_sums[k] / n);
+            let square_deviations = column_sums(squares, paths, |s, k| (s - m2[k]) * (s - m2[k]));
+            for (k, [m_row, s_row, a, b, c]) in rows.into_iter().enumerate() {
+                if 2 * (first_time + t0 + k) >= steps {
+                    for part in late_parts.iter() {
+                        self.late_sum += part[k];
+                        self.late_count += paths;
+                    }
+                }
+                let var2 = if paths > 1 {
+                    square_deviations[k] / (n - 1.0)
                 } else {
                     0.0
                 };
-                keys.clear();
-                keys.extend(
-                    tile[k..]
-                        .iter()
-                        .step_by(TIME_BLOCK)
-                        .map(|&v| total_order_key(v)),
-                );
-                let [a, b, c] = quantiles_by_selection(&mut keys, [0.05, 0.50, 0.95]);
-                for (column, value) in row.iter_mut().zip([m[k], (var / n).sqrt(), a, b, c]) {
-                    column.push(value);
-                }
+                self.ms.push(m2[k]);
+                self.ms_se.push((var2 / n).sqrt());
+                self.mean.push(m_row);
+                self.stderr.push(s_row);
+                self.q05.push(a);
+                self.q50.push(b);
+                self.q95.push(c);
             }
-        }
-        let square_sums = column_sums(&squares, paths, |s, _| s);
-        let m2: [f64; TIME_BLOCK] = std::array::from_fn(|k| square_sums[k] / n);
-        let square_deviations = column_sums(&squares, paths, |s, k| (s - m2[k]) * (s - m2[k]));
-        for (k, [m_row, s_row, a, b, c]) in rows.into_iter().enumerate() {
-            if 2 * (t0 + k) >= steps {
-                for part in &late_parts {
-                    late_sum += part[k];
-                    late_count += paths;
-                }
-            }
-            let var2 = if paths > 1 {
-                square_deviations[k] / (n - 1.0)
-            } else {
-                0.0
-            };
-            ms.push(m2[k]);
-            ms_se.push((var2 / n).sqrt());
-            mean.push(m_row);
-            stderr.push(s_row);
-            q05.push(a);
-            q50.push(b);
-            q95.push(c);
         }
     }
-    PathStatistics {
-        mean_e_p: mean,
-        stderr_e_p: (paths > 1).then_some(stderr),
-        quantiles: Quantiles {
-            p05: q05,
-            p50: q50,
-            p95: q95,
-        },
-        // late_sum adds ‖e_p‖² over (path, time) pairs; there are late_count / p of them.
-        late_rms_e_p: {
-            let pairs = late_count / p.max(1);
-            let rms = (late_sum / pairs.max(1) as f64).sqrt();
-            (pairs > 0 && rms.is_finite()).then_some(rms)
-        },
-        ms_e_p: ms,
-        ms_e_p_stderr: (paths > 1).then_some(ms_se),
+
+    /// The statistics of every time added.
+    pub(crate) fn finish(self) -> PathStatistics {
+        let (paths, p) = (self.paths, self.p);
+        PathStatistics {
+            mean_e_p: self.mean,
+            stderr_e_p: (paths > 1).then_some(self.stderr),
+            quantiles: Quantiles {
+                p05: self.q05,
+                p50: self.q50,
+                p95: self.q95,
+            },
+            // late_sum adds ‖e_p‖² over (path, time) pairs; there are late_count / p of them.
+            late_rms_e_p: {
+                let pairs = self.late_count / p.max(1);
+                let rms = (self.late_sum / pairs.max(1) as f64).sqrt();
+                (pairs > 0 && rms.is_finite()).then_some(rms)
+            },
+            ms_e_p: self.ms,
+            ms_e_p_stderr: (paths > 1).then_some(self.ms_se),
+        }
     }
 }
 

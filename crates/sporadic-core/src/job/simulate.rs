@@ -9,11 +9,11 @@ use crate::cancel::CancelToken;
 use crate::closed_loop::{ClosedLoop, FrontEnd, closed_loop};
 use crate::design::Design;
 use crate::engine::statistics::{
-    GapHistogram, PathStatistics, first_non_finite, first_non_finite_row, gap_histogram, statistics,
+    GapHistogram, PathStatistics, first_non_finite, first_non_finite_row, gap_histogram,
 };
 use crate::engine::{
-    DisplayedPath, EngineOutput, EngineRequest, EngineShare, batch_count, merge_shares,
-    run_engine_share,
+    DisplayedPath, EngineRequest, EngineShare, EngineSummary, batch_count, merge_shares,
+    run_engine_share, run_engine_streaming,
 };
 use crate::error::{CoreError, Result};
 use crate::moments::{exact_mean_e_p, exact_rates, exact_second_moments};
@@ -418,11 +418,11 @@ impl Prepared {
                     .ok_or_else(|| {
                         CoreError::Internal("a share of the Monte-Carlo has no baseline".into())
                     })?;
-                Some(merge_shares(&req, shares)?)
+                Some(EngineSummary::of(merge_shares(&req, shares)?))
             }
             None => None,
         };
-        finish(model, self, observed, baseline)
+        finish(model, self, EngineSummary::of(observed), baseline)
     }
 }
 
@@ -452,8 +452,9 @@ pub(super) fn assemble(
     Prepared::new(model, threads, progress)?.assemble(model, shares)
 }
 
-/// Runs the Monte-Carlo of a validated model on `threads` threads (all cores when None): one
-/// share of every batch, assembled as a pool's shares are.
+/// Runs the Monte-Carlo of a validated model on `threads` threads (all cores when None), its
+/// statistics computed as the engine goes: the answer of [`simulate_share`] and [`assemble`]
+/// over every batch, bit for bit (tested), without every path's e_p in memory.
 pub(super) fn simulate(
     model: &Model,
     threads: Option<usize>,
@@ -462,17 +463,33 @@ pub(super) fn simulate(
 ) -> Result<SimulationReport> {
     let run = &model.simulation;
     let prepared = Prepared::new(model, threads, progress)?;
-    let all = 0..batch_count(run.paths);
-    let share = prepared.run_share(run, all, cancel, progress)?;
-    prepared.assemble(model, vec![share])
+    let threads = prepared.threads;
+    let observed = run_engine_streaming(
+        &prepared.observer_request(run),
+        threads,
+        cancel,
+        progress,
+        "hybrid observer",
+    )?;
+    let baseline = match prepared.baseline_request(run) {
+        Some(req) => Some(run_engine_streaming(
+            &req,
+            threads,
+            cancel,
+            progress,
+            "zero-order hold",
+        )?),
+        None => None,
+    };
+    finish(model, &prepared, observed, baseline)
 }
 
 /// Statistics, exact moments, divergence and notes of a run whose paths have run.
 fn finish(
     model: &Model,
     prepared: &Prepared,
-    observed: EngineOutput,
-    baseline_output: Option<EngineOutput>,
+    observed: EngineSummary,
+    baseline_output: Option<EngineSummary>,
 ) -> Result<SimulationReport> {
     let run = &model.simulation;
     let Prepared {
@@ -557,7 +574,7 @@ fn finish(
     };
     let observer = FrontEndReport {
         front_end: "hybrid observer".into(),
-        statistics: statistics(&observed.e_p),
+        statistics: observed.statistics,
         exact_mean_e_p: exact_mean_if_poisson(cl, rate, theory, s0, run.step, run.steps)?,
         displayed: observed.displayed,
         diverged_at: None,
@@ -565,7 +582,7 @@ fn finish(
     let baseline = match (zoh, baseline_output) {
         (Some((zoh, z0)), Some(out)) => Some(FrontEndReport {
             front_end: "zero-order hold".into(),
-            statistics: statistics(&out.e_p),
+            statistics: out.statistics,
             exact_mean_e_p: exact_mean_if_poisson(zoh, rate, theory, z0, run.step, run.steps)?,
             displayed: out.displayed,
             diverged_at: None,

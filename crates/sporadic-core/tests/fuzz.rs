@@ -658,8 +658,12 @@ fn a_few_hundred_scenarios_keep_every_contract() {
 /// 2204059, 2207030, 2218496, 2220963, 2223236: once `synth` approached a failed λ from
 /// above, it certified 0.99·λ_min where the search's last probe had not; the search now ends
 /// with `synth`'s own computation there.
+/// 2215330, 2215558, 2216960 (p = 1): an experiment that skipped that computation when
+/// 0.99·λ_min lay under the single SDP's dual bound let `synth` certify there (10 of 2242
+/// searches of seeds 2.2e6..): the dual bound is not a safe place to stop.
 const REGRESSION_SEEDS: &[u64] = &[
-    2_009_777, 2_076_085, 2_204_059, 2_207_030, 2_218_496, 2_220_963, 2_223_236,
+    2_009_777, 2_076_085, 2_204_059, 2_207_030, 2_218_496, 2_220_963, 2_223_236, 2_215_330,
+    2_215_558, 2_216_960,
 ];
 
 #[test]

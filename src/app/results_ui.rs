@@ -501,7 +501,7 @@ fn synthesis_ui(ui: &mut egui::Ui, s: &SynthesisReport, what: &str) {
                 "{} {}{factorization}: {} in {} iterations, residuals {} / {}, {}",
                 sv.solver,
                 sv.solver_version,
-                sv.status,
+                sv.ending(),
                 sv.iterations,
                 short_opt(sv.primal_residual),
                 short_opt(sv.dual_residual),

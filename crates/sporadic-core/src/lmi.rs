@@ -259,7 +259,7 @@ pub struct LmiAttempt {
 pub const P_MIN_ACCEPTED: f64 = 0.5;
 
 /// How the homogeneous LMI is made well posed; shown with every result.
-pub const NORMALIZATION: &str = "P1 ⪰ I, P2 ⪰ I (fixes the scale of the homogeneous LMI); LMI(23) ⪯ −ε·I (strictness margin ε); no objective (feasibility: the interior-point method returns a well-centred point); searches pose it in the coordinates of their last certified point (P' ⪰ I there) and check every point in the design's";
+pub const NORMALIZATION: &str = "P1 ⪰ I, P2 ⪰ I (fixes the scale of the homogeneous LMI); LMI(23) ⪯ −ε·I (strictness margin ε); no objective (feasibility: clarabel stops at its first iterate with residuals below 1e-6 and κ/τ ≤ 1 when that point certifies, else it converges to its 1e-8 tolerances); searches pose it in the coordinates of their last certified point (P' ⪰ I there) and check every point in the design's";
 
 /// LMI (23) for one design, assembled once: its γ- and λ-dependent parts are kept apart, so
 /// every solve in a bisection or a curve only recombines evaluated columns.
@@ -417,9 +417,21 @@ impl ObserverLmi {
         margin: f64,
         options: &SolverOptions,
     ) -> Result<LmiAttempt> {
+        // Stopped at the first feasible iterate when that point certifies (sdp.rs): the
+        // certificate is the check, not the solver's convergence.
+        self.feasibility_problem(rate, decay, margin)
+            .solve_feasibility(options, |solution| {
+                let attempt = self.attempt_of(solution, rate, decay, margin)?;
+                let certified = attempt.certified;
+                Ok((attempt, certified))
+            })
+    }
+
+    /// The feasibility SDP at (λ, γ) with margin ε: −LMI(γ, λ) − ε I ⪰ 0, P1 − I ⪰ 0,
+    /// P2 − I ⪰ 0, no objective.
+    fn feasibility_problem(&self, rate: SamplingRate, decay: DecayRate, margin: f64) -> SdpProblem {
         let d = self.layout.n + self.layout.p;
         let mut problem = SdpProblem::new(self.layout.len());
-        // −LMI(γ, λ) − ε I ⪰ 0
         let neg_lmi = AffineSymMap::combination(&[
             (-1.0, &self.base),
             (-decay.get(), &self.gamma_part),
@@ -429,7 +441,17 @@ impl ObserverLmi {
         problem.add_psd(neg_lmi);
         problem.add_psd(self.p1_minus_identity.clone());
         problem.add_psd(self.p2_minus_identity.clone());
-        let solution = problem.solve_with(options)?;
+        problem
+    }
+
+    /// The check of a solver's point ([`Self::check_point`]), when it claims one.
+    fn attempt_of(
+        &self,
+        solution: crate::sdp::SdpSolution,
+        rate: SamplingRate,
+        decay: DecayRate,
+        margin: f64,
+    ) -> Result<LmiAttempt> {
         if !solution.report.claims_solution() || solution.x.iter().any(|v| !v.is_finite()) {
             return Ok(LmiAttempt {
                 certified: false,
@@ -614,6 +636,30 @@ mod tests {
             let r = (x >> 11) as f64 / (1u64 << 53) as f64 - 0.5;
             r + if i == j { 2.0 } else { 0.0 }
         })
+    }
+
+    #[test]
+    fn example1_lmi_certifies_at_a_feasible_iterate_in_fewer_iterations_than_converged() {
+        use crate::sdp::Termination;
+        let (lmi, margin) = lmi_of(include_str!("../../../assets/presets/example1.json"));
+        let (rate, decay) = (SamplingRate(2.0), DecayRate(0.1));
+        let early = lmi.solve(rate, decay, margin).expect("solves");
+        let converged = lmi
+            .feasibility_problem(rate, decay, margin)
+            .solve()
+            .expect("solves");
+        let converged_iterations = converged.report.iterations;
+        let converged = lmi
+            .attempt_of(converged, rate, decay, margin)
+            .expect("checks");
+        assert!(early.certified && converged.certified);
+        assert_eq!(early.solver.termination, Termination::Feasible);
+        assert_eq!(converged.solver.termination, Termination::Converged);
+        assert!(
+            early.solver.iterations < converged_iterations,
+            "{} vs {converged_iterations}",
+            early.solver.iterations
+        );
     }
 
     #[test]

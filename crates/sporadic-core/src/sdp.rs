@@ -184,6 +184,7 @@ pub(crate) struct SolverOptions {
     pub equilibrate: bool,
     pub max_iter: u32,
     pub kkt_solver: KktSolver,
+    pub termination: Termination,
 }
 
 /// How clarabel factors its KKT systems.
@@ -225,6 +226,7 @@ impl Default for SolverOptions {
             equilibrate: true,
             max_iter: 200,
             kkt_solver: KktSolver::Auto,
+            termination: Termination::Converged,
         }
     }
 }
@@ -328,7 +330,36 @@ pub struct SolverReport {
     /// The sparse LDL that factored the KKT systems; absent when nothing was solved.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub linear_solver: Option<KktFactorization>,
+    /// Which stopping rule ended the solve whose point this is ([`Termination`]); the
+    /// iterations and time above include a first stage whose point did not serve.
+    #[serde(default)]
+    pub termination: Termination,
 }
+
+/// When clarabel stops.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "lowercase")]
+pub enum Termination {
+    /// clarabel's own tolerances (10⁻⁸ on the residuals and on the duality gap).
+    #[default]
+    Converged,
+    /// A feasibility problem's first stage ([`SdpProblem::solve_feasibility`]): stopped at
+    /// the first iterate with primal and dual residuals below [`FEASIBLE_TOLERANCE`] and
+    /// κ/τ ≤ 1, whatever the gap (clarabel then reports `CallbackTerminated`).
+    Feasible,
+}
+
+/// The residual tolerance (clarabel's relative residuals) of a feasibility solve's first
+/// stage, which also asks κ/τ ≤ 1 (the homogeneous embedding's ratio, which clarabel's own
+/// "solved" asks too). Measured on LMI (23) (`two-output` at (6, 0.05), and at γ = 0.1,
+/// λ = 1.45 and 1.47 posed in a certified point's coordinates): the first iterate with both
+/// residuals below 10⁻⁶ certified in each (iteration 8, 7, 6 of the converged 12, 9, 8),
+/// the last uncertified ones before it had a dual residual of 10⁻⁵. The κ/τ test keeps the
+/// first stage from stopping where the iterate only looks feasible: in the design's
+/// coordinates near λ_min, κ/τ grows to 10⁵–10⁸ while the relative residuals fall below
+/// 10⁻⁶ (Example 1's curve: without it 58 of 86 early stops did not certify, most of them
+/// before a certificate of infeasibility two iterations on; with it every early stop did).
+pub const FEASIBLE_TOLERANCE: f64 = 1e-6;
 
 /// The LDL factorization clarabel used for its KKT systems (`SolverOptions::kkt_solver` chooses).
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
@@ -361,14 +392,29 @@ impl std::fmt::Display for KktFactorization {
 }
 
 impl SolverReport {
-    /// The solver claims a solution (at full or reduced accuracy). Not a certificate.
+    /// The solver claims a solution (at full or reduced accuracy), or a feasibility solve's
+    /// first stage stopped it at a feasible iterate ([`Termination::Feasible`]). Not a
+    /// certificate.
     pub fn claims_solution(&self) -> bool {
         self.status.claims_solution()
+            || (self.termination == Termination::Feasible
+                && self.status == SolverStatus::CallbackTerminated)
     }
 
     /// The solver claims a certificate of primal infeasibility.
     pub fn claims_infeasible(&self) -> bool {
         self.status.claims_infeasible()
+    }
+
+    /// How the solve ended, in words: clarabel's status, or the feasibility stage's stop.
+    pub fn ending(&self) -> String {
+        if self.termination == Termination::Feasible
+            && self.status == SolverStatus::CallbackTerminated
+        {
+            "stopped at a feasible iterate".to_string()
+        } else {
+            self.status.to_string()
+        }
     }
 }
 
@@ -424,6 +470,50 @@ impl SdpProblem {
 
     /// Solves with the given solver options.
     pub(crate) fn solve_with(&self, options: &SolverOptions) -> Result<SdpSolution, CoreError> {
+        self.solve_once(options)
+    }
+
+    /// A feasibility problem (no objective) solved in two stages: first stopped at the first
+    /// iterate whose primal and dual residuals are below [`FEASIBLE_TOLERANCE`]
+    /// ([`Termination::Feasible`]), and only when `judge` does not accept that point, the
+    /// solve that `options` asks for, from the start. `judge` turns a solution into the
+    /// caller's result and says whether it serves (for LMI (23): whether the point certifies).
+    ///
+    /// Why this holds up: the first stage is the converged solve itself, stopped early by a
+    /// termination callback, so any status clarabel reaches before that (a certificate of
+    /// infeasibility, a stall, a numerical failure) is the one the converged solve gives, and
+    /// final. Without an objective there is no gap worth closing (c = 0: clarabel's gap, and
+    /// the κ/τ ratio its "solved" also asks ≤ 1, only say how far the dual iterate is from
+    /// zero), which costs the converged solve about a third of its iterations on LMI (23),
+    /// with residuals already at 10⁻⁸–10⁻¹⁰. A point stopped early that `judge` rejects gets
+    /// the second stage, whose report counts both stages' iterations and time.
+    pub(crate) fn solve_feasibility<T>(
+        &self,
+        options: &SolverOptions,
+        mut judge: impl FnMut(SdpSolution) -> Result<(T, bool), CoreError>,
+    ) -> Result<T, CoreError> {
+        debug_assert!(self.objective.iter().all(|c| *c == 0.0));
+        let early = self.solve_once(&SolverOptions {
+            termination: Termination::Feasible,
+            ..options.clone()
+        })?;
+        let (iterations, time) = (early.report.iterations, early.report.solve_time);
+        let stopped_early = early.report.status == SolverStatus::CallbackTerminated;
+        let (value, accepted) = judge(early)?;
+        if accepted || !stopped_early {
+            return Ok(value);
+        }
+        let mut converged = self.solve_once(&SolverOptions {
+            termination: Termination::Converged,
+            ..options.clone()
+        })?;
+        converged.report.iterations += iterations;
+        converged.report.solve_time += time;
+        Ok(judge(converged)?.0)
+    }
+
+    /// One clarabel solve.
+    fn solve_once(&self, options: &SolverOptions) -> Result<SdpSolution, CoreError> {
         let n = self.n_vars;
         // Rows in cone order: zero cone, nonnegative cone, then one PSD triangle per block.
         let mut cols: Vec<Vec<(usize, f64)>> = vec![Vec::new(); n];
@@ -496,6 +586,15 @@ impl SdpProblem {
             .map_err(|e| CoreError::Solver(format!("settings: {e}")))?;
         let mut solver = DefaultSolver::new(&p, &self.objective, &a, &b, &cones, settings)
             .map_err(|e| CoreError::Solver(format!("problem setup: {e:?}")))?;
+        if options.termination == Termination::Feasible {
+            // Checked before clarabel's own tests at every iterate (its `solve` loop): a
+            // point clarabel would stop at anyway is the same point either way.
+            solver.set_termination_callback(|info: &clarabel::solver::DefaultInfo<f64>| {
+                info.res_primal < FEASIBLE_TOLERANCE
+                    && info.res_dual < FEASIBLE_TOLERANCE
+                    && info.ktratio <= 1.0
+            });
+        }
         // clarabel asserts on some internal failures; natively such a panic becomes an error
         // (on wasm32 panics abort, which the app's runner reports as a dead worker).
         std::panic::catch_unwind(std::panic::AssertUnwindSafe(|| solver.solve()))
@@ -512,6 +611,7 @@ impl SdpProblem {
             dual_objective: sol.obj_val_dual,
             solve_time: sol.solve_time,
             linear_solver: KktFactorization::from_clarabel(&solver.info.linsolver.name),
+            termination: options.termination,
         };
         Ok(SdpSolution {
             x: sol.x.clone(),
@@ -543,6 +643,65 @@ mod tests {
         let map = AffineSymMap::from_linear(3, 1, &m, |x| DMatrix::identity(3, 3) * x[0]);
         let at = map.evaluate(&[2.0]);
         assert!((at - (m + DMatrix::identity(3, 3) * 2.0)).amax() < 1e-15);
+    }
+
+    /// x ⪰ 1 as [[x, 1], [1, x]] ⪰ 0 and x ≤ 3: a feasibility problem (no objective).
+    fn interval_feasibility() -> SdpProblem {
+        let mut p = SdpProblem::new(1);
+        p.add_inequality(vec![(0, 1.0)], 3.0);
+        p.add_psd(AffineSymMap::from_linear(
+            2,
+            1,
+            &DMatrix::from_row_slice(2, 2, &[0.0, 1.0, 1.0, 0.0]),
+            |x| DMatrix::identity(2, 2) * x[0],
+        ));
+        p
+    }
+
+    #[test]
+    fn a_feasibility_solve_stops_at_a_feasible_iterate_before_convergence() {
+        let p = interval_feasibility();
+        let converged = p.solve().expect("solves");
+        let early = p
+            .solve_feasibility(&SolverOptions::default(), |s| Ok((s, true)))
+            .expect("solves");
+        assert_eq!(converged.report.termination, Termination::Converged);
+        assert_eq!(early.report.termination, Termination::Feasible);
+        assert_eq!(early.report.status, SolverStatus::CallbackTerminated);
+        assert!(early.report.claims_solution());
+        assert!(
+            early.report.iterations < converged.report.iterations,
+            "{} vs {}",
+            early.report.iterations,
+            converged.report.iterations
+        );
+        let x = early.x[0];
+        assert!((1.0..=3.0).contains(&x), "x = {x}");
+    }
+
+    #[test]
+    fn a_feasible_iterate_the_caller_rejects_gets_the_converged_solve_counting_both() {
+        let p = interval_feasibility();
+        let converged = p.solve().expect("solves");
+        let mut stages = Vec::new();
+        let last = p
+            .solve_feasibility(&SolverOptions::default(), |s| {
+                stages.push(s.report.clone());
+                Ok((s, false))
+            })
+            .expect("solves");
+        assert_eq!(stages.len(), 2, "the first stage's point was rejected");
+        assert_eq!(stages[0].termination, Termination::Feasible);
+        assert_eq!(last.report.termination, Termination::Converged);
+        assert_eq!(last.report.status, converged.report.status);
+        assert_eq!(
+            last.report.iterations,
+            stages[0].iterations + converged.report.iterations
+        );
+        assert_eq!(
+            last.x, converged.x,
+            "the second stage is the converged solve"
+        );
     }
 
     #[test]

@@ -1174,6 +1174,7 @@ fn dummy_report() -> SolverReport {
         dual_objective: 0.0,
         solve_time: 0.0,
         linear_solver: None,
+        termination: crate::sdp::Termination::Converged,
     }
 }
 

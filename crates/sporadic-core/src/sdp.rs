@@ -474,7 +474,7 @@ impl SdpProblem {
     }
 
     /// A feasibility problem (no objective) solved in two stages: first stopped at the first
-    /// iterate whose primal and dual residuals are below [`FEASIBLE_TOLERANCE`]
+    /// iterate whose primal and dual residuals are below [`FEASIBLE_TOLERANCE`] with κ/τ ≤ 1
     /// ([`Termination::Feasible`]), and only when `judge` does not accept that point, the
     /// solve that `options` asks for, from the start. `judge` turns a solution into the
     /// caller's result and says whether it serves (for LMI (23): whether the point certifies).

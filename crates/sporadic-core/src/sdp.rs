@@ -396,9 +396,12 @@ impl SolverReport {
     /// first stage stopped it at a feasible iterate ([`Termination::Feasible`]). Not a
     /// certificate.
     pub fn claims_solution(&self) -> bool {
-        self.status.claims_solution()
-            || (self.termination == Termination::Feasible
-                && self.status == SolverStatus::CallbackTerminated)
+        self.status.claims_solution() || self.stopped_at_feasible_iterate()
+    }
+
+    /// A feasibility solve's first stage stopped clarabel (its termination callback).
+    pub fn stopped_at_feasible_iterate(&self) -> bool {
+        self.termination == Termination::Feasible && self.status == SolverStatus::CallbackTerminated
     }
 
     /// The solver claims a certificate of primal infeasibility.
@@ -408,9 +411,7 @@ impl SolverReport {
 
     /// How the solve ended, in words: clarabel's status, or the feasibility stage's stop.
     pub fn ending(&self) -> String {
-        if self.termination == Termination::Feasible
-            && self.status == SolverStatus::CallbackTerminated
-        {
+        if self.stopped_at_feasible_iterate() {
             "stopped at a feasible iterate".to_string()
         } else {
             self.status.to_string()
@@ -468,11 +469,6 @@ impl SdpProblem {
         self.solve_with(&SolverOptions::default())
     }
 
-    /// Solves with the given solver options.
-    pub(crate) fn solve_with(&self, options: &SolverOptions) -> Result<SdpSolution, CoreError> {
-        self.solve_once(options)
-    }
-
     /// A feasibility problem (no objective) solved in two stages: first stopped at the first
     /// iterate whose primal and dual residuals are below [`FEASIBLE_TOLERANCE`] with κ/τ ≤ 1
     /// ([`Termination::Feasible`]), and only when `judge` does not accept that point, the
@@ -493,17 +489,17 @@ impl SdpProblem {
         mut judge: impl FnMut(SdpSolution) -> Result<(T, bool), CoreError>,
     ) -> Result<T, CoreError> {
         debug_assert!(self.objective.iter().all(|c| *c == 0.0));
-        let early = self.solve_once(&SolverOptions {
+        let early = self.solve_with(&SolverOptions {
             termination: Termination::Feasible,
             ..options.clone()
         })?;
         let (iterations, time) = (early.report.iterations, early.report.solve_time);
-        let stopped_early = early.report.status == SolverStatus::CallbackTerminated;
+        let stopped_early = early.report.stopped_at_feasible_iterate();
         let (value, accepted) = judge(early)?;
         if accepted || !stopped_early {
             return Ok(value);
         }
-        let mut converged = self.solve_once(&SolverOptions {
+        let mut converged = self.solve_with(&SolverOptions {
             termination: Termination::Converged,
             ..options.clone()
         })?;
@@ -512,8 +508,8 @@ impl SdpProblem {
         Ok(judge(converged)?.0)
     }
 
-    /// One clarabel solve.
-    fn solve_once(&self, options: &SolverOptions) -> Result<SdpSolution, CoreError> {
+    /// One clarabel solve with the given solver options.
+    pub(crate) fn solve_with(&self, options: &SolverOptions) -> Result<SdpSolution, CoreError> {
         let n = self.n_vars;
         // Rows in cone order: zero cone, nonnegative cone, then one PSD triangle per block.
         let mut cols: Vec<Vec<(usize, f64)>> = vec![Vec::new(); n];

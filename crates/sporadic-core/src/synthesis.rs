@@ -311,6 +311,16 @@ impl<'a> Prober<'a> {
         self.fruitless < FRUITLESS_RETRIES && self.take()
     }
 
+    /// Whether a failed solve is still worth the retries with another formulation or other
+    /// solver settings: only until a probe of this search has failed with every retry. In
+    /// the stall band near λ_min those two retries rarely give a verdict (`two-output`'s
+    /// 10-point curve, γ 0.02–0.3: one in 22 probes, on a search's first failing probe, while
+    /// the retry in the design's coordinates proved infeasibility 11 times), and they run
+    /// longest (docs/math.md §6, "Retries of a failed solve").
+    fn retry_formulation(&mut self) -> bool {
+        self.fruitless == 0 && self.retry()
+    }
+
     /// Whether the budget allows another solve (it is charged after, by [`Self::spend`]).
     fn take(&mut self) -> bool {
         if self.remaining == 0 {
@@ -413,7 +423,7 @@ impl<'a> Prober<'a> {
         // trace cap) is always feasible and rarely does, but its cap can cut off designs
         // with a huge P, so it may certify and never refutes. Then other solver settings
         // (clarabel's equilibration off, more iterations), whose answer counts either way.
-        if probe.verdict == Verdict::Unknown && self.retry() {
+        if probe.verdict == Verdict::Unknown && self.retry_formulation() {
             retries += 1;
             let cap = 1e7 * (self.lmi.dimension() as f64);
             let (attempt, _) = self
@@ -428,7 +438,7 @@ impl<'a> Prober<'a> {
                 };
             }
         }
-        if probe.verdict == Verdict::Unknown && self.retry() {
+        if probe.verdict == Verdict::Unknown && self.retry_formulation() {
             retries += 1;
             let options = crate::sdp::SolverOptions {
                 equilibrate: false,
@@ -1263,5 +1273,33 @@ mod tests {
             assert!(!s.certified || s.decay_rate <= g, "{s:?}");
         }
         assert!(r.design.feasible && r.design.decay_rate == g);
+    }
+
+    /// `two-output` at γ = 0.1133 meets the stall band below λ_min ≈ 1.454: a probe there fails
+    /// with every retry, and from then on only the retry in the design's coordinates (the one
+    /// that proves infeasibility there) is tried, so no second probe runs all three.
+    #[test]
+    fn two_output_search_runs_the_full_round_of_retries_on_one_fruitless_probe_only() {
+        let (_, m) = Scenario::from_json(include_str!("../../../assets/presets/two-output.json"))
+            .expect("preset");
+        let d = crate::design::design(&m).expect("design");
+        let r = min_rate(&d, DecayRate(0.1133), m.margin, &CancelToken::new()).expect("runs");
+        let (probes, synth_check) = r.steps.split_at(r.steps.len() - 1);
+        let full_rounds = probes
+            .iter()
+            .filter(|s| s.verdict == Verdict::Unknown && s.retries == 3)
+            .count();
+        assert_eq!(full_rounds, 1, "{:#?}", r.steps);
+        let fruitless = probes
+            .iter()
+            .position(|s| s.verdict == Verdict::Unknown && s.retries == 3)
+            .expect("one");
+        assert!(
+            probes[fruitless + 1..].iter().all(|s| s.retries <= 1),
+            "{:#?}",
+            r.steps
+        );
+        assert!(synth_check[0].sampling_rate < 0.995 * r.sampling_rate_min.expect("certified"));
+        assert!(r.design.verified);
     }
 }

@@ -1285,15 +1285,11 @@ mod tests {
         let d = crate::design::design(&m).expect("design");
         let r = min_rate(&d, DecayRate(0.1133), m.margin, &CancelToken::new()).expect("runs");
         let (probes, synth_check) = r.steps.split_at(r.steps.len() - 1);
-        let full_rounds = probes
-            .iter()
-            .filter(|s| s.verdict == Verdict::Unknown && s.retries == 3)
-            .count();
-        assert_eq!(full_rounds, 1, "{:#?}", r.steps);
-        let fruitless = probes
-            .iter()
-            .position(|s| s.verdict == Verdict::Unknown && s.retries == 3)
-            .expect("one");
+        let full_rounds: Vec<usize> = (0..probes.len())
+            .filter(|&k| probes[k].verdict == Verdict::Unknown && probes[k].retries == 3)
+            .collect();
+        assert_eq!(full_rounds.len(), 1, "{:#?}", r.steps);
+        let fruitless = full_rounds[0];
         assert!(
             probes[fruitless + 1..].iter().all(|s| s.retries <= 1),
             "{:#?}",

@@ -80,6 +80,112 @@ fn gemm_matches_naive_product_for_every_trans_and_padded_leading_dimensions() {
     }
 }
 
+/// The textbook loops of `dgemm` in the order the kernel documents: for op(A) = A,
+/// C(i, j) += (α B(p, j)) A(i, p) for p in order, skipping α B(p, j) = 0; for op(A) = Aᵀ,
+/// C(i, j) += α (Σ_p A(p, i) op(B)(p, j)) summed left to right from zero.
+fn textbook_gemm(
+    ta: u8,
+    tb: u8,
+    (m, n, k): (usize, usize, usize),
+    alpha: f64,
+    a: &[f64],
+    lda: usize,
+    b: &[f64],
+    ldb: usize,
+    beta: f64,
+    c: &mut [f64],
+    ldc: usize,
+) {
+    for j in 0..n {
+        for i in 0..m {
+            let cij = &mut c[j * ldc + i];
+            *cij = if beta == 0.0 { 0.0 } else { *cij * beta };
+        }
+        if k == 0 || alpha == 0.0 {
+            continue;
+        }
+        if ta == b'N' {
+            for p in 0..k {
+                let t = alpha * op_at(b, ldb, tb, p, j);
+                if t != 0.0 {
+                    for i in 0..m {
+                        c[j * ldc + i] += t * a[p * lda + i];
+                    }
+                }
+            }
+        } else {
+            for i in 0..m {
+                let mut acc = 0.0;
+                for p in 0..k {
+                    acc += a[i * lda + p] * op_at(b, ldb, tb, p, j);
+                }
+                c[j * ldc + i] += alpha * acc;
+            }
+        }
+    }
+}
+
+/// The kernel schedules its work in blocks of four (columns of A, dot products); each
+/// element of C must still get the textbook loops' operations in their order, to the bit —
+/// the cross-target determinism of the solver path rests on it. Sizes around the block
+/// width, B with exact zeros (skipped terms) and signed zeros in C.
+#[test]
+fn gemm_is_bit_identical_to_the_textbook_loops_for_every_size_around_its_blocking() {
+    let mut rng = Rng(11);
+    for &(ta, tb) in &[(b'N', b'N'), (b'N', b'T'), (b'T', b'N'), (b'T', b'T')] {
+        for m in [1, 3, 4, 5, 8, 9, 13] {
+            for k in [1, 2, 4, 5, 7, 8, 9, 12] {
+                let n = 3;
+                let (ar, ac) = if ta == b'N' { (m, k) } else { (k, m) };
+                let (br, bc) = if tb == b'N' { (k, n) } else { (n, k) };
+                let (lda, ldb, ldc) = (ar + 1, br + 2, m + 1);
+                let a: Vec<f64> = rng.fill(lda * ac).iter().map(|x| x * 1e3).collect();
+                let b: Vec<f64> = rng
+                    .fill(ldb * bc)
+                    .into_iter()
+                    .map(|x| if x.abs() < 0.3 { 0.0 } else { x })
+                    .collect();
+                let c0: Vec<f64> = rng
+                    .fill(ldc * n)
+                    .into_iter()
+                    .map(|x| if x.abs() < 0.2 { -0.0 } else { x })
+                    .collect();
+                for (alpha, beta) in [(1.0, 0.0), (0.7, 1.0), (-1.3, 0.5)] {
+                    let mut got = c0.clone();
+                    let mut want = c0.clone();
+                    unsafe {
+                        dgemm(
+                            ta, tb, m as i32, n as i32, k as i32, alpha, &a, lda as i32, &b,
+                            ldb as i32, beta, &mut got, ldc as i32,
+                        );
+                    }
+                    textbook_gemm(
+                        ta,
+                        tb,
+                        (m, n, k),
+                        alpha,
+                        &a,
+                        lda,
+                        &b,
+                        ldb,
+                        beta,
+                        &mut want,
+                        ldc,
+                    );
+                    let bits = |v: &[f64]| v.iter().map(|x| x.to_bits()).collect::<Vec<_>>();
+                    assert_eq!(
+                        bits(&got),
+                        bits(&want),
+                        "{}{} m={m} k={k} α={alpha} β={beta}",
+                        ta as char,
+                        tb as char
+                    );
+                }
+            }
+        }
+    }
+}
+
 #[test]
 fn gemm_with_beta_zero_does_not_read_c_and_alpha_zero_only_scales() {
     let a = [1.0, 2.0, 3.0, 4.0];
@@ -275,6 +381,60 @@ fn syrk_and_syr2k_update_only_their_triangle_and_agree_with_scipy() {
                         } else {
                             assert_eq!(got, c0[j * nu + i], "other triangle touched");
                         }
+                    }
+                }
+            }
+        }
+    }
+}
+
+/// `dsyrk` computes only its triangle of op(A) op(A)ᵀ; each entry must be the bits of the
+/// whole product's (the textbook loops), then α·that + β·C.
+#[test]
+fn syrk_triangle_is_bit_identical_to_the_whole_products() {
+    let mut rng = Rng(23);
+    for &trans in b"NT" {
+        for &uplo in b"UL" {
+            for (n, k) in [(1, 3), (5, 4), (9, 9), (8, 13)] {
+                let (rows, cols) = if trans == b'N' { (n, k) } else { (k, n) };
+                let lda = rows + 2;
+                let a: Vec<f64> = rng
+                    .fill(lda * cols)
+                    .into_iter()
+                    .map(|x| if x.abs() < 0.25 { 0.0 } else { x })
+                    .collect();
+                let ldc = n + 1;
+                let c0 = rng.fill(ldc * n);
+                let (alpha, beta) = (0.6, -1.1);
+                let mut got = c0.clone();
+                unsafe {
+                    dsyrk(
+                        uplo, trans, n as i32, k as i32, alpha, &a, lda as i32, beta, &mut got,
+                        ldc as i32,
+                    );
+                }
+                let mut prod = vec![0.0; n * n];
+                let (ta, tb) = if trans == b'N' {
+                    (b'N', b'T')
+                } else {
+                    (b'T', b'N')
+                };
+                textbook_gemm(ta, tb, (n, n, k), 1.0, &a, lda, &a, lda, 0.0, &mut prod, n);
+                for j in 0..n {
+                    for i in 0..ldc {
+                        let in_triangle = i < n && if uplo == b'U' { i <= j } else { i >= j };
+                        let want = if in_triangle {
+                            alpha * prod[j * n + i] + beta * c0[j * ldc + i]
+                        } else {
+                            c0[j * ldc + i]
+                        };
+                        assert_eq!(
+                            got[j * ldc + i].to_bits(),
+                            want.to_bits(),
+                            "{}{} n={n} k={k} ({i},{j})",
+                            trans as char,
+                            uplo as char
+                        );
                     }
                 }
             }

@@ -58,8 +58,26 @@ fn main() {
     let on_message =
         Closure::<dyn FnMut(web_sys::MessageEvent)>::new(move |ev: web_sys::MessageEvent| {
             let mut send = post_for_jobs.clone();
+            let started = web_time::Instant::now();
             let bytes = js_sys::Uint8Array::new(&ev.data()).to_vec();
-            match decode::<ToWorker>(&bytes) {
+            let request = decode::<ToWorker>(&bytes);
+            // What each message cost this worker, for the console: a pool's shares and their
+            // assembly are timed apart from the app's whole-job time.
+            let what = match &request {
+                Ok(ToWorker::Run { id, .. }) => format!("job {id}"),
+                Ok(ToWorker::ExportSimulation { id }) => format!("export of job {id}"),
+                Ok(ToWorker::CurvePart { id, part, .. }) => format!("curve job {id}, share {part}"),
+                Ok(ToWorker::CurveAssemble { id, .. }) => format!("curve job {id}, assembly"),
+                Ok(ToWorker::SimulationPart { id, part, .. }) => {
+                    format!("simulate job {id}, share {part}")
+                }
+                Ok(ToWorker::SimulationAssemble { id, .. }) => {
+                    format!("simulate job {id}, assembly")
+                }
+                Err(_) => "an unreadable request".to_string(),
+            };
+            let read = started.elapsed();
+            match request {
                 // Cancelling terminates this worker, so the token is never set here.
                 Ok(ToWorker::Run { id, request }) => state.borrow_mut().serve(
                     id,
@@ -121,6 +139,15 @@ fn main() {
                     message: format!("unreadable request: {e}"),
                 }),
             }
+            web_sys::console::log_1(
+                &format!(
+                    "worker: {what} took {:.0} ms ({} request bytes read in {:.0} ms)",
+                    started.elapsed().as_secs_f64() * 1e3,
+                    bytes.len(),
+                    read.as_secs_f64() * 1e3
+                )
+                .into(),
+            );
         });
     scope.set_onmessage(Some(on_message.as_ref().unchecked_ref()));
     on_message.forget();

@@ -5,10 +5,11 @@
 //! dies (a trap in its wasm, or a loader that fails before `Ready`) turns the running or
 //! pending job into a `Failed` event and is replaced at the next job, not in a loop.
 //!
-//! A λ(γ) curve and a Monte-Carlo use every core: a curve's grid points are shared
-//! round-robin, a Monte-Carlo's batches of paths in contiguous ranges, between the worker and
-//! a pool of helper workers (as many as `navigator.hardwareConcurrency`, at most
-//! [`MAX_POOL`]; `?workers=N` in the page's URL sets it), each computing its share exactly as
+//! A λ(γ) curve and a Monte-Carlo use every core: a curve's grid points are handed out in
+//! chunks as workers finish theirs ([`Dispatch`]), a Monte-Carlo's batches of paths in
+//! contiguous ranges, between the worker and a pool of helper workers (as many as
+//! `navigator.hardwareConcurrency`, at most [`MAX_POOL`]; `?workers=N` in the page's URL
+//! sets it), each computing its share exactly as
 //! one worker would; the worker then assembles the answer from every share (the curve from
 //! every point's search, the Monte-Carlo's statistics from every batch, summed in batch
 //! order), so the answer is the same, byte for byte, whatever the pool's size. Cancelling
@@ -69,6 +70,90 @@ struct Shared {
     pieces: Pieces,
 }
 
+/// The grid points of a shared curve not yet handed to a worker. A worker that sends back its
+/// chunk gets the next one at once, from its message handler (not at the next frame of the
+/// page, which under load came 50–130 ms later): points cost very different numbers of
+/// solves (`two-output`'s 25-point curve: 19–31), so a fixed split left one worker idle while
+/// the other finished. Chunks shrink as the curve nears its end (⌈left / (2 × workers)⌉
+/// points: 7, 5, 4, 3, 2, 1, 1, 1, 1 for 25 points on 2 workers), so few messages are spent
+/// early and the last ones balance the load. Which
+/// worker computes which point does not change the answer: every point's search is
+/// independent of the others, and the assembly orders them by index.
+struct Dispatch {
+    id: u64,
+    job: Box<Job>,
+    points: usize,
+    workers: usize,
+    next: usize,
+    /// The size of each chunk handed out, by chunk number (the `part` of its messages).
+    chunks: Vec<usize>,
+}
+
+impl Dispatch {
+    /// The next chunk of job `id` as a worker message, or None when every point is out (or
+    /// `id` is not the job being dispatched).
+    fn next_chunk(&mut self, id: u64) -> Option<Result<Vec<u8>, String>> {
+        if id != self.id || self.next >= self.points {
+            return None;
+        }
+        let left = self.points - self.next;
+        let size = left.div_ceil(2 * self.workers).max(1);
+        let indices: Vec<usize> = (self.next..self.next + size).collect();
+        self.next += size;
+        let part = self.chunks.len();
+        self.chunks.push(size);
+        Some(
+            encode(&ToWorker::CurvePart {
+                id,
+                part,
+                job: self.job.clone(),
+                indices,
+            })
+            .map_err(|e| format!("encoding the request: {e}")),
+        )
+    }
+}
+
+/// The number of grid points of a curve job.
+fn curve_points(job: &Job) -> Option<usize> {
+    match job {
+        Job::Curve { points, .. } => Some(*points),
+        _ => None,
+    }
+}
+
+/// Hands `worker` the next chunk of the curve when `m` is one of its chunks coming back.
+fn dispatch_next(
+    m: &FromWorker,
+    dispatch: &RefCell<Option<Dispatch>>,
+    worker: &Worker,
+    running: &Cell<Option<u64>>,
+    inbox: &RefCell<Vec<RunnerEvent>>,
+) {
+    let FromWorker::CurvePart { id, .. } = m else {
+        return;
+    };
+    let Some(next) = dispatch
+        .borrow_mut()
+        .as_mut()
+        .and_then(|d| d.next_chunk(*id))
+    else {
+        return;
+    };
+    let posted = next.and_then(|bytes| {
+        let (array, transfer) = transferable(&bytes);
+        worker
+            .post_message_with_transfer(&array, &transfer)
+            .map_err(|e| format!("posting to a pool worker: {e:?}"))
+    });
+    match posted {
+        Ok(()) => running.set(Some(*id)),
+        Err(message) => inbox
+            .borrow_mut()
+            .push(RunnerEvent::Failed { id: *id, message }),
+    }
+}
+
 /// The shares that have arrived, by kind of job.
 enum Pieces {
     Curve {
@@ -109,6 +194,8 @@ pub struct WebBackend {
     /// Shares and their progress, from the worker and the helpers.
     pool_inbox: Rc<RefCell<Vec<FromWorker>>>,
     shared: Option<Shared>,
+    /// The curve whose points are being handed out (shared with the message handlers).
+    dispatch: Rc<RefCell<Option<Dispatch>>>,
 }
 
 impl WebBackend {
@@ -127,6 +214,7 @@ impl WebBackend {
             pool_warmed: false,
             pool_inbox: Rc::new(RefCell::new(Vec::new())),
             shared: None,
+            dispatch: Rc::new(RefCell::new(None)),
         };
         b.spawn();
         b
@@ -145,12 +233,14 @@ impl WebBackend {
                 return;
             }
         };
-        let (ready, inbox, ctx, running, pool_inbox) = (
+        let (ready, inbox, ctx, running, pool_inbox, dispatch, me) = (
             self.ready.clone(),
             self.inbox.clone(),
             self.ctx.clone(),
             self.running.clone(),
             self.pool_inbox.clone(),
+            self.dispatch.clone(),
+            worker.clone(),
         );
         let on_message = Closure::<dyn FnMut(MessageEvent)>::new(move |ev: MessageEvent| {
             let bytes = js_sys::Uint8Array::new(&ev.data()).to_vec();
@@ -161,6 +251,9 @@ impl WebBackend {
                     | FromWorker::PartProgress { .. }),
                 ) => {
                     to_pool(m, &running, &pool_inbox);
+                    if let Some(m) = pool_inbox.borrow().last() {
+                        dispatch_next(m, &dispatch, &me, &running, &inbox);
+                    }
                     None
                 }
                 Ok(FromWorker::Ready) => {
@@ -323,22 +416,38 @@ impl WebBackend {
                 };
             }
         };
-        let (r, pool_inbox, inbox, ctx, run) = (
+        let (r, pool_inbox, inbox, ctx, run, dispatch, me) = (
             ready.clone(),
             self.pool_inbox.clone(),
             self.inbox.clone(),
             self.ctx.clone(),
             running.clone(),
+            self.dispatch.clone(),
+            worker.clone(),
         );
         let on_message = Closure::<dyn FnMut(MessageEvent)>::new(move |ev: MessageEvent| {
+            let started = web_time::Instant::now();
             let bytes = js_sys::Uint8Array::new(&ev.data()).to_vec();
-            match decode::<FromWorker>(&bytes) {
+            let message = decode::<FromWorker>(&bytes);
+            if bytes.len() > 1 << 20 {
+                log::info!(
+                    "a pool worker's share: {} bytes read in {:.0} ms",
+                    bytes.len(),
+                    started.elapsed().as_secs_f64() * 1e3
+                );
+            }
+            match message {
                 Ok(FromWorker::Ready) => r.set(true),
                 Ok(
                     m @ (FromWorker::CurvePart { .. }
                     | FromWorker::SimulationPart { .. }
                     | FromWorker::PartProgress { .. }),
-                ) => to_pool(m, &run, &pool_inbox),
+                ) => {
+                    to_pool(m, &run, &pool_inbox);
+                    if let Some(m) = pool_inbox.borrow().last() {
+                        dispatch_next(m, &dispatch, &me, &run, &inbox);
+                    }
+                }
                 Ok(FromWorker::Error { id, message }) => {
                     if let Some(id) = id.or_else(|| run.take()) {
                         inbox.borrow_mut().push(RunnerEvent::Failed { id, message });
@@ -412,6 +521,7 @@ impl WebBackend {
             }
         }
         self.shared = None;
+        *self.dispatch.borrow_mut() = None;
         self.pool_inbox.borrow_mut().clear();
     }
 
@@ -467,30 +577,41 @@ impl WebBackend {
             return false;
         }
         let job = Box::new(request.job.clone());
+        if let Job::Curve { points, .. } = &request.job {
+            *self.dispatch.borrow_mut() = Some(Dispatch {
+                id,
+                job: job.clone(),
+                points: *points,
+                workers: parts,
+                next: 0,
+                chunks: Vec::new(),
+            });
+        }
         for part in 0..parts {
-            let message = match &request.job {
-                Job::Curve { points, .. } => ToWorker::CurvePart {
-                    id,
-                    part,
-                    job: job.clone(),
-                    indices: (part..*points).step_by(parts).collect(),
-                },
+            let encoded = match &request.job {
+                // Every worker's first chunk; the rest as they finish ([`Dispatch`]).
+                Job::Curve { .. } => self
+                    .dispatch
+                    .borrow_mut()
+                    .as_mut()
+                    .and_then(|d| d.next_chunk(id))
+                    .unwrap_or_else(|| Err("a curve with no points to share".into())),
                 // Part 0 runs on the worker, which assembles: it keeps its share.
-                _ => ToWorker::SimulationPart {
+                _ => encode(&ToWorker::SimulationPart {
                     id,
                     part,
                     parts,
                     job: job.clone(),
                     keep: part == 0,
-                },
+                })
+                .map_err(|e| format!("encoding the request: {e}")),
             };
-            let bytes = match encode(&message) {
+            let bytes = match encoded {
                 Ok(b) => b,
-                Err(e) => {
-                    self.inbox.borrow_mut().push(RunnerEvent::Failed {
-                        id,
-                        message: format!("encoding the request: {e}"),
-                    });
+                Err(message) => {
+                    self.inbox
+                        .borrow_mut()
+                        .push(RunnerEvent::Failed { id, message });
                     return true;
                 }
             };
@@ -542,11 +663,32 @@ impl WebBackend {
                 continue;
             };
             let failed = match (m, &mut shared.pieces) {
-                (FromWorker::PartProgress { id, part, progress }, _) if id == shared.id => {
-                    if let Some(f) = shared.fractions.get_mut(part) {
-                        *f = progress.fraction;
+                (FromWorker::PartProgress { id, part, progress }, pieces) if id == shared.id => {
+                    if shared.fractions.len() <= part {
+                        shared.fractions.resize(part + 1, 0.0);
                     }
-                    let mean = shared.fractions.iter().sum::<f64>() / shared.parts as f64;
+                    shared.fractions[part] = progress.fraction;
+                    let mean = match pieces {
+                        // Chunks of a curve weighed by their points ([`Dispatch`]).
+                        Pieces::Curve { job, .. } => {
+                            let sizes = self
+                                .dispatch
+                                .borrow()
+                                .as_ref()
+                                .map(|d| d.chunks.clone())
+                                .unwrap_or_default();
+                            let points = curve_points(job).unwrap_or(1).max(1);
+                            let done: f64 = sizes
+                                .iter()
+                                .zip(&shared.fractions)
+                                .map(|(n, f)| *n as f64 * f)
+                                .sum();
+                            done / points as f64
+                        }
+                        Pieces::Simulation { .. } => {
+                            shared.fractions.iter().sum::<f64>() / shared.parts as f64
+                        }
+                    };
                     self.inbox.borrow_mut().push(RunnerEvent::Progress {
                         id,
                         progress: Progress::new(
@@ -588,9 +730,14 @@ impl WebBackend {
                 self.abandon_shared();
             }
         }
-        let complete = self.shared.as_ref().is_some_and(|s| s.arrived == s.parts);
+        let complete = self.shared.as_ref().is_some_and(|s| match &s.pieces {
+            Pieces::Curve { job, searches } => Some(searches.len()) == curve_points(job),
+            Pieces::Simulation { .. } => s.arrived == s.parts,
+        });
         if complete && let Some(shared) = self.shared.take() {
+            *self.dispatch.borrow_mut() = None;
             let id = shared.id;
+            let started = web_time::Instant::now();
             let message = match shared.pieces {
                 Pieces::Curve { job, searches } => ToWorker::CurveAssemble { id, job, searches },
                 Pieces::Simulation { request, shares } => ToWorker::SimulationAssemble {
@@ -600,7 +747,14 @@ impl WebBackend {
                 },
             };
             match encode(&message) {
-                Ok(bytes) => self.pending_raw.push((id, bytes)),
+                Ok(bytes) => {
+                    log::info!(
+                        "job {id}: every share arrived; the assembly's request ({} bytes) encoded in {:.0} ms",
+                        bytes.len(),
+                        started.elapsed().as_secs_f64() * 1e3
+                    );
+                    self.pending_raw.push((id, bytes))
+                }
                 Err(e) => self.inbox.borrow_mut().push(RunnerEvent::Failed {
                     id,
                     message: format!("encoding the shares: {e}"),
@@ -640,6 +794,7 @@ impl Backend for WebBackend {
             self.spawn();
         }
         self.shared = None;
+        *self.dispatch.borrow_mut() = None;
         if !self.share(id, &request) {
             self.pending = Some((id, request));
         }

@@ -122,21 +122,18 @@ fn curve_points(job: &Job) -> Option<usize> {
     }
 }
 
-/// Hands `worker` the next chunk of the curve when `m` is one of its chunks coming back.
+/// Hands `worker`, which just sent back a chunk of curve job `id`, the next one.
 fn dispatch_next(
-    m: &FromWorker,
+    id: u64,
     dispatch: &RefCell<Option<Dispatch>>,
     worker: &Worker,
     running: &Cell<Option<u64>>,
     inbox: &RefCell<Vec<RunnerEvent>>,
 ) {
-    let FromWorker::CurvePart { id, .. } = m else {
-        return;
-    };
     let Some(next) = dispatch
         .borrow_mut()
         .as_mut()
-        .and_then(|d| d.next_chunk(*id))
+        .and_then(|d| d.next_chunk(id))
     else {
         return;
     };
@@ -147,10 +144,8 @@ fn dispatch_next(
             .map_err(|e| format!("posting to a pool worker: {e:?}"))
     });
     match posted {
-        Ok(()) => running.set(Some(*id)),
-        Err(message) => inbox
-            .borrow_mut()
-            .push(RunnerEvent::Failed { id: *id, message }),
+        Ok(()) => running.set(Some(id)),
+        Err(message) => inbox.borrow_mut().push(RunnerEvent::Failed { id, message }),
     }
 }
 
@@ -250,9 +245,8 @@ impl WebBackend {
                     | FromWorker::SimulationPart { .. }
                     | FromWorker::PartProgress { .. }),
                 ) => {
-                    to_pool(m, &running, &pool_inbox);
-                    if let Some(m) = pool_inbox.borrow().last() {
-                        dispatch_next(m, &dispatch, &me, &running, &inbox);
+                    if let Some(id) = to_pool(m, &running, &pool_inbox) {
+                        dispatch_next(id, &dispatch, &me, &running, &inbox);
                     }
                     None
                 }
@@ -443,9 +437,8 @@ impl WebBackend {
                     | FromWorker::SimulationPart { .. }
                     | FromWorker::PartProgress { .. }),
                 ) => {
-                    to_pool(m, &run, &pool_inbox);
-                    if let Some(m) = pool_inbox.borrow().last() {
-                        dispatch_next(m, &dispatch, &me, &run, &inbox);
+                    if let Some(id) = to_pool(m, &run, &pool_inbox) {
+                        dispatch_next(id, &dispatch, &me, &run, &inbox);
                     }
                 }
                 Ok(FromWorker::Error { id, message }) => {
@@ -766,16 +759,23 @@ impl WebBackend {
 
 /// A share or its progress, from the worker or a helper, for [`WebBackend::gather`]. A
 /// finished share ends the sender's running job only when it is that job's: a late share of
-/// an abandoned job must not clear the next job's.
-fn to_pool(m: FromWorker, running: &Cell<Option<u64>>, pool_inbox: &RefCell<Vec<FromWorker>>) {
-    let finished = match &m {
-        FromWorker::CurvePart { id, .. } | FromWorker::SimulationPart { id, .. } => Some(*id),
-        _ => None,
+/// an abandoned job must not clear the next job's. Returns the job's id when `m` is a chunk of
+/// a curve coming back, which earns its sender the next chunk ([`dispatch_next`]).
+fn to_pool(
+    m: FromWorker,
+    running: &Cell<Option<u64>>,
+    pool_inbox: &RefCell<Vec<FromWorker>>,
+) -> Option<u64> {
+    let (finished, curve_chunk) = match &m {
+        FromWorker::CurvePart { id, .. } => (Some(*id), Some(*id)),
+        FromWorker::SimulationPart { id, .. } => (Some(*id), None),
+        _ => (None, None),
     };
     if finished.is_some() && finished == running.get() {
         running.set(None);
     }
     pool_inbox.borrow_mut().push(m);
+    curve_chunk
 }
 
 /// FNV-1a of an answer's bytes: the log line that lets a test compare answers across pools.

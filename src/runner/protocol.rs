@@ -7,7 +7,7 @@
 //! (what the plots can draw); the worker keeps the full answer for an export.
 
 use serde::{Deserialize, Serialize};
-use sporadic_core::job::{Job, JobOutput, Outcome};
+use sporadic_core::job::{Job, JobOutput, Outcome, SimulationPlan};
 use sporadic_core::{CoreError, CurvePointSearch, Progress, SimulationReport, SimulationShare};
 
 use super::RunnerEvent;
@@ -63,12 +63,65 @@ pub enum ToWorker {
         keep: bool,
     },
     /// The Monte-Carlo's answer from every share (sent to one worker of the pool), shown as
-    /// the request asks and kept whole for an export.
+    /// the request asks and kept whole for an export. The shares are the helpers' messages as
+    /// they sent them, which the page forwards without decoding ([`EncodedShare`]).
     SimulationAssemble {
         id: u64,
         request: Box<Request>,
-        shares: Vec<SimulationShare>,
+        shares: Vec<EncodedShare>,
     },
+}
+
+/// A helper's [`FromWorker::SimulationPart`] message, as it encoded it, inside a message to
+/// the worker that assembles: one CBOR byte string. A share of Example 1's Monte-Carlo with
+/// 2000 paths is ~17 MB; the page only reads its head ([`share_head`]) and passes the bytes
+/// on, instead of decoding every array and encoding it again for the assembly.
+#[derive(Clone, Debug, PartialEq)]
+pub struct EncodedShare(pub Vec<u8>);
+
+impl Serialize for EncodedShare {
+    fn serialize<S: serde::Serializer>(&self, s: S) -> Result<S::Ok, S::Error> {
+        s.serialize_bytes(&self.0)
+    }
+}
+
+impl<'de> Deserialize<'de> for EncodedShare {
+    fn deserialize<D: serde::Deserializer<'de>>(d: D) -> Result<Self, D::Error> {
+        struct Bytes;
+        impl serde::de::Visitor<'_> for Bytes {
+            type Value = EncodedShare;
+            fn expecting(&self, f: &mut std::fmt::Formatter) -> std::fmt::Result {
+                f.write_str("an encoded share as a byte string")
+            }
+            fn visit_bytes<E: serde::de::Error>(self, v: &[u8]) -> Result<EncodedShare, E> {
+                Ok(EncodedShare(v.to_vec()))
+            }
+            fn visit_byte_buf<E: serde::de::Error>(self, v: Vec<u8>) -> Result<EncodedShare, E> {
+                Ok(EncodedShare(v))
+            }
+        }
+        d.deserialize_byte_buf(Bytes)
+    }
+}
+
+/// The fields of a worker message that say what it is, read without the rest (serde skips the
+/// other fields, and CBOR skips a byte string by its length).
+#[derive(Deserialize)]
+struct MessageHead {
+    #[serde(rename = "type")]
+    kind: String,
+    id: Option<u64>,
+}
+
+/// The job of an encoded [`FromWorker::SimulationPart`], without decoding its share; None for
+/// any other message.
+pub fn share_head(bytes: &[u8]) -> Option<u64> {
+    let head: MessageHead = decode(bytes).ok()?;
+    if head.kind == "simulation_part" {
+        head.id
+    } else {
+        None
+    }
 }
 
 #[derive(Clone, Debug, Serialize, Deserialize)]
@@ -119,8 +172,10 @@ pub enum FromWorker {
 #[derive(Default)]
 pub struct WorkerState {
     last_simulation: Option<Box<SimulationReport>>,
-    /// This worker's own share of a Monte-Carlo it will assemble (the job's id).
-    kept_share: Option<(u64, SimulationShare)>,
+    /// This worker's own share of a Monte-Carlo it will assemble (the job's id), and the plan
+    /// that computed it, which the assembly uses again (building it again cost the browser's
+    /// assembly a synthesis of the observer).
+    kept_share: Option<(u64, SimulationShare, SimulationPlan)>,
 }
 
 impl WorkerState {
@@ -195,12 +250,14 @@ impl WorkerState {
                 })
             };
             std::panic::catch_unwind(std::panic::AssertUnwindSafe(|| {
-                sporadic_core::job::simulation_share(job, part, parts, cancel, &mut progress)
+                let plan = SimulationPlan::new(job, &mut progress)?;
+                let share = plan.share(part, parts, cancel, &mut progress)?;
+                Ok((share, plan))
             }))
         };
         match outcome {
-            Ok(Ok(share)) if keep => {
-                self.kept_share = Some((id, share));
+            Ok(Ok((share, plan))) if keep => {
+                self.kept_share = Some((id, share, plan));
                 send(FromWorker::SimulationPart {
                     id,
                     part,
@@ -210,30 +267,62 @@ impl WorkerState {
             Ok(share) => send(FromWorker::SimulationPart {
                 id,
                 part,
-                share: Box::new(share.map(Some)),
+                share: Box::new(share.map(|(s, _)| Some(s))),
             }),
             Err(_) => send(panicked(id)),
         }
     }
 
-    /// The Monte-Carlo from every share ([`ToWorker::SimulationAssemble`]), answered as `Done`.
+    /// The Monte-Carlo from every share ([`ToWorker::SimulationAssemble`]), answered as `Done`:
+    /// the helpers' shares, decoded here, and this worker's own.
     pub fn serve_simulation_assemble(
         &mut self,
         id: u64,
         request: &Request,
-        mut shares: Vec<SimulationShare>,
+        encoded: Vec<EncodedShare>,
         cancel: &sporadic_core::CancelToken,
         send: &mut dyn FnMut(FromWorker),
     ) {
-        if let Some((kept_id, share)) = self.kept_share.take()
-            && kept_id == id
-        {
-            shares.push(share);
-        }
+        let (kept, plan) = match self.kept_share.take() {
+            Some((kept_id, share, plan)) if kept_id == id && plan.is_for(&request.job) => {
+                (Some(share), Some(plan))
+            }
+            _ => (None, None),
+        };
+        let shares = encoded
+            .iter()
+            .filter_map(|EncodedShare(bytes)| match decode::<FromWorker>(bytes) {
+                Ok(FromWorker::SimulationPart { id: of, share, .. }) if of == id => {
+                    (*share).transpose()
+                }
+                Ok(_) => Some(Err(CoreError::Internal(format!(
+                    "a share forwarded for job {id} is not one of its shares"
+                )))),
+                Err(e) => Some(Err(CoreError::Internal(format!(
+                    "a share of job {id} is unreadable: {e}"
+                )))),
+            })
+            .chain(kept.map(Ok))
+            .collect::<Result<Vec<SimulationShare>, CoreError>>();
+        let shares = match shares {
+            Ok(s) => s,
+            Err(e) => {
+                return send(FromWorker::Done {
+                    id,
+                    outcome: Box::new(Err(e)),
+                });
+            }
+        };
         let outcome = {
             let mut progress = |p: Progress| send(FromWorker::Progress { id, progress: p });
-            std::panic::catch_unwind(std::panic::AssertUnwindSafe(|| {
-                sporadic_core::job::assemble_simulation(&request.job, shares, cancel, &mut progress)
+            std::panic::catch_unwind(std::panic::AssertUnwindSafe(|| match plan {
+                Some(plan) => plan.assemble(shares, cancel),
+                None => sporadic_core::job::assemble_simulation(
+                    &request.job,
+                    shares,
+                    cancel,
+                    &mut progress,
+                ),
             }))
         };
         match outcome {
@@ -562,19 +651,34 @@ mod tests {
                     &CancelToken::new(),
                     &mut |m| sent.push(encode(&m).expect("encodes")),
                 );
+                // What the page does: a share's head says its job, and its bytes are
+                // forwarded as they came.
                 for bytes in sent {
                     if let FromWorker::SimulationPart { share, .. } =
                         decode(&bytes).expect("decodes")
                     {
+                        assert_eq!(share_head(&bytes), Some(1));
                         match (*share).expect("a share") {
-                            Some(s) => shares.push(s),
+                            Some(_) => shares.push(EncodedShare(bytes)),
                             None => kept += 1,
                         }
+                    } else {
+                        assert_eq!(share_head(&bytes), None);
                     }
                 }
             }
             assert_eq!((shares.len(), kept), (pool - 1, 1));
             shares.reverse();
+            // Through the assembly request's own encoding: the shares are byte strings in it.
+            let request_bytes = encode(&ToWorker::SimulationAssemble {
+                id: 1,
+                request: Box::new(request.clone()),
+                shares,
+            })
+            .expect("encodes");
+            let Ok(ToWorker::SimulationAssemble { shares, .. }) = decode(&request_bytes) else {
+                panic!("the assembly request decodes");
+            };
             let mut sent = Vec::new();
             state.serve_simulation_assemble(1, &request, shares, &CancelToken::new(), &mut |m| {
                 sent.push(m)
@@ -589,6 +693,51 @@ mod tests {
                 csv(one_worker.export(2)),
                 "the export of a pool of {pool}"
             );
+        }
+    }
+
+    /// A forwarded share that is unreadable, or another job's, fails the assembly with a
+    /// reason instead of being dropped or panicking.
+    #[test]
+    fn a_monte_carlo_assembly_rejects_a_foreign_or_broken_share() {
+        let (scenario, _) = Scenario::from_json(include_str!("../../assets/presets/example1.json"))
+            .expect("preset");
+        let job = Job::Simulate {
+            scenario,
+            overrides: sporadic_core::SimulationOverrides {
+                paths: Some(40),
+                horizon: Some(2.0),
+                threads: Some(1),
+                ..Default::default()
+            },
+        };
+        let request = Request::from(job.clone());
+        let mut helper = WorkerState::default();
+        let mut sent = Vec::new();
+        helper.serve_simulation_part(7, 1, 2, &job, false, &CancelToken::new(), &mut |m| {
+            sent.push(encode(&m).expect("encodes"))
+        });
+        let share = sent
+            .into_iter()
+            .find(|b| share_head(b) == Some(7))
+            .expect("a share of job 7");
+        let broken = EncodedShare(share[..share.len() / 2].to_vec());
+        for (shares, reason) in [
+            (vec![EncodedShare(share.clone())], "not one of its shares"),
+            (vec![broken], "unreadable"),
+        ] {
+            let mut state = WorkerState::default();
+            let mut out = Vec::new();
+            state.serve_simulation_assemble(8, &request, shares, &CancelToken::new(), &mut |m| {
+                out.push(m)
+            });
+            let [FromWorker::Done { id: 8, outcome }] = out.as_slice() else {
+                panic!("one answer for job 8");
+            };
+            let Err(e) = outcome.as_ref() else {
+                panic!("an error");
+            };
+            assert!(e.to_string().contains(reason), "{e}");
         }
     }
 

@@ -24,9 +24,11 @@ use wasm_bindgen::prelude::*;
 use web_sys::{ErrorEvent, MessageEvent, Worker, WorkerOptions, WorkerType};
 
 use sporadic_core::job::Job;
-use sporadic_core::{CurvePointSearch, Progress, SimulationShare};
+use sporadic_core::{CurvePointSearch, Progress};
 
-use super::protocol::{FromWorker, Request, ToWorker, decode, encode, event_of, transferable};
+use super::protocol::{
+    EncodedShare, FromWorker, Request, ToWorker, decode, encode, event_of, share_head, transferable,
+};
 use super::{Backend, RunnerEvent};
 
 /// The script Trunk generates next to the worker's wasm.
@@ -125,16 +127,12 @@ fn curve_points(job: &Job) -> Option<usize> {
 /// Hands `worker`, which just sent back a chunk of curve job `id`, the next one.
 fn dispatch_next(
     id: u64,
-    dispatch: &RefCell<Option<Dispatch>>,
+    dispatch: &mut Option<Dispatch>,
     worker: &Worker,
     running: &Cell<Option<u64>>,
     inbox: &RefCell<Vec<RunnerEvent>>,
 ) {
-    let Some(next) = dispatch
-        .borrow_mut()
-        .as_mut()
-        .and_then(|d| d.next_chunk(id))
-    else {
+    let Some(next) = dispatch.as_mut().and_then(|d| d.next_chunk(id)) else {
         return;
     };
     let posted = next.and_then(|bytes| {
@@ -157,8 +155,90 @@ enum Pieces {
     },
     Simulation {
         request: Box<Request>,
-        shares: Vec<SimulationShare>,
+        shares: Vec<EncodedShare>,
     },
+}
+
+/// A message of a shared job, for [`receive`].
+enum PoolMessage {
+    /// A chunk of a curve, a share without data (the worker that assembles keeps its own, or
+    /// it failed) or a share's progress, read on the page.
+    Read(FromWorker),
+    /// A Monte-Carlo share as its sender encoded it, for the worker that assembles.
+    Share { id: u64, bytes: Vec<u8> },
+}
+
+/// A worker's message as the page reads it.
+enum Incoming {
+    Pool(PoolMessage),
+    /// Anything else, with its bytes (a `Done`'s log line hashes them).
+    Other(FromWorker, Vec<u8>),
+}
+
+/// Messages above this size are read for their head only when they are Monte-Carlo shares
+/// (the smaller ones are decoded, so that a share's error ends the job at once).
+const FORWARDED_SHARE_BYTES: usize = 1 << 16;
+
+/// Reads a worker's message. A Monte-Carlo share keeps the bytes its sender encoded, and a
+/// large one is not decoded on the page at all (Example 1 with 2000 paths: 17 MB, which the
+/// page used to decode and encode again for the assembly).
+fn read_message(bytes: Vec<u8>) -> Result<Incoming, String> {
+    if bytes.len() > FORWARDED_SHARE_BYTES
+        && let Some(id) = share_head(&bytes)
+    {
+        return Ok(Incoming::Pool(PoolMessage::Share { id, bytes }));
+    }
+    Ok(match decode::<FromWorker>(&bytes)? {
+        FromWorker::SimulationPart { id, share, .. } if matches!(*share, Ok(Some(_))) => {
+            Incoming::Pool(PoolMessage::Share { id, bytes })
+        }
+        m @ (FromWorker::CurvePart { .. }
+        | FromWorker::SimulationPart { .. }
+        | FromWorker::PartProgress { .. }) => Incoming::Pool(PoolMessage::Read(m)),
+        m => Incoming::Other(m, bytes),
+    })
+}
+
+/// The worker that assembles a shared job's answer, as the message handlers see it.
+struct Assembler {
+    worker: Worker,
+    ready: Rc<Cell<bool>>,
+}
+
+/// What the backend shares with every worker's message handler: the shares of a pool's job
+/// are gathered, the next chunk of a curve handed out and the assembly posted from the
+/// handler that receives the message, not at the page's next frame (which under load came
+/// 90–330 ms after a Monte-Carlo's last share).
+#[derive(Default)]
+struct Pool {
+    shared: Option<Shared>,
+    /// The curve whose points are being handed out.
+    dispatch: Option<Dispatch>,
+    /// The assembly's request, from when every share has arrived until it is posted.
+    assembly: Option<(u64, Vec<u8>)>,
+    /// A share failed: the backend stops the pool at its next frame (a handler cannot).
+    abandon: bool,
+    /// The backend's worker (None while it is being replaced).
+    assembler: Option<Assembler>,
+}
+
+impl Pool {
+    /// Forgets the job being shared.
+    fn clear(&mut self) {
+        self.shared = None;
+        self.dispatch = None;
+        self.assembly = None;
+        self.abandon = false;
+    }
+}
+
+/// What a message handler needs to pass a pool's message on.
+#[derive(Clone)]
+struct PoolLink {
+    pool: Rc<RefCell<Pool>>,
+    inbox: Rc<RefCell<Vec<RunnerEvent>>>,
+    /// The job the backend's own worker runs.
+    running: Rc<Cell<Option<u64>>>,
 }
 
 struct Live {
@@ -186,11 +266,8 @@ pub struct WebBackend {
     helpers: Vec<Helper>,
     /// The helpers were started ahead of a shared job once ([`Self::warm_pool`]).
     pool_warmed: bool,
-    /// Shares and their progress, from the worker and the helpers.
-    pool_inbox: Rc<RefCell<Vec<FromWorker>>>,
-    shared: Option<Shared>,
-    /// The curve whose points are being handed out (shared with the message handlers).
-    dispatch: Rc<RefCell<Option<Dispatch>>>,
+    /// The shared job, with the message handlers.
+    pool: Rc<RefCell<Pool>>,
 }
 
 impl WebBackend {
@@ -207,9 +284,7 @@ impl WebBackend {
             pending_raw: Vec::new(),
             helpers: Vec::new(),
             pool_warmed: false,
-            pool_inbox: Rc::new(RefCell::new(Vec::new())),
-            shared: None,
-            dispatch: Rc::new(RefCell::new(None)),
+            pool: Rc::new(RefCell::new(Pool::default())),
         };
         b.spawn();
         b
@@ -228,34 +303,33 @@ impl WebBackend {
                 return;
             }
         };
-        let (ready, inbox, ctx, running, pool_inbox, dispatch, me) = (
+        self.pool.borrow_mut().assembler = Some(Assembler {
+            worker: worker.clone(),
+            ready: self.ready.clone(),
+        });
+        let (ready, inbox, ctx, running, me) = (
             self.ready.clone(),
             self.inbox.clone(),
             self.ctx.clone(),
             self.running.clone(),
-            self.pool_inbox.clone(),
-            self.dispatch.clone(),
             worker.clone(),
         );
+        let link = self.pool_link();
         let on_message = Closure::<dyn FnMut(MessageEvent)>::new(move |ev: MessageEvent| {
             let bytes = js_sys::Uint8Array::new(&ev.data()).to_vec();
-            let event = match decode::<FromWorker>(&bytes) {
-                Ok(
-                    m @ (FromWorker::CurvePart { .. }
-                    | FromWorker::SimulationPart { .. }
-                    | FromWorker::PartProgress { .. }),
-                ) => {
-                    if let Some(id) = to_pool(m, &running, &pool_inbox) {
-                        dispatch_next(id, &dispatch, &me, &running, &inbox);
-                    }
+            let event = match read_message(bytes) {
+                Ok(Incoming::Pool(m)) => {
+                    receive(m, &me, &running, &link);
                     None
                 }
-                Ok(FromWorker::Ready) => {
+                Ok(Incoming::Other(FromWorker::Ready, _)) => {
                     log::info!("worker ready");
                     ready.set(true);
+                    // An assembly that waited for this worker.
+                    post_assembly(&mut link.pool.borrow_mut(), &running, &inbox);
                     None
                 }
-                Ok(FromWorker::Done { id, outcome }) => {
+                Ok(Incoming::Other(FromWorker::Done { id, outcome }, bytes)) => {
                     running.set(None);
                     // What a job's answer costs to ship (the live-mode budget is 200 kB), and
                     // a hash of the answer alone: the message also carries the job's id, which
@@ -268,11 +342,11 @@ impl WebBackend {
                     Some(RunnerEvent::Done { id, outcome })
                 }
                 // An error without an id concerns the job the worker is running.
-                Ok(FromWorker::Error { id, message }) => {
+                Ok(Incoming::Other(FromWorker::Error { id, message }, _)) => {
                     let id = id.or_else(|| running.take());
                     id.map(|id| RunnerEvent::Failed { id, message })
                 }
-                Ok(other) => event_of(other),
+                Ok(Incoming::Other(other, _)) => event_of(other),
                 Err(e) => running.take().map(|id| RunnerEvent::Failed {
                     id,
                     message: format!("unreadable worker message: {e}"),
@@ -313,11 +387,22 @@ impl WebBackend {
             if let Some(live) = self.live.take() {
                 live.worker.terminate();
             }
-            let waiting = self.pending.take().map(|(id, _)| id).into_iter().chain(
-                std::mem::take(&mut self.pending_raw)
-                    .into_iter()
-                    .map(|(id, _)| id),
-            );
+            let assembly = {
+                let mut pool = self.pool.borrow_mut();
+                pool.assembler = None;
+                pool.assembly.take().map(|(id, _)| id)
+            };
+            let waiting = self
+                .pending
+                .take()
+                .map(|(id, _)| id)
+                .into_iter()
+                .chain(
+                    std::mem::take(&mut self.pending_raw)
+                        .into_iter()
+                        .map(|(id, _)| id),
+                )
+                .chain(assembly);
             for id in waiting {
                 self.inbox.borrow_mut().push(RunnerEvent::Failed {
                     id,
@@ -357,6 +442,7 @@ impl WebBackend {
                 });
             }
         }
+        post_assembly(&mut self.pool.borrow_mut(), &self.running, &self.inbox);
         for (id, is_run, message) in messages {
             let failure = match encode(&message) {
                 Ok(bytes) => {
@@ -390,6 +476,15 @@ impl WebBackend {
 }
 
 impl WebBackend {
+    /// What a message handler passes a pool's messages on with.
+    fn pool_link(&self) -> PoolLink {
+        PoolLink {
+            pool: self.pool.clone(),
+            inbox: self.inbox.clone(),
+            running: self.running.clone(),
+        }
+    }
+
     fn spawn_helper(&self) -> Helper {
         let ready = Rc::new(Cell::new(false));
         let dead = Rc::new(Cell::new(false));
@@ -410,38 +505,29 @@ impl WebBackend {
                 };
             }
         };
-        let (r, pool_inbox, inbox, ctx, run, dispatch, me) = (
+        let (r, inbox, ctx, run, me) = (
             ready.clone(),
-            self.pool_inbox.clone(),
             self.inbox.clone(),
             self.ctx.clone(),
             running.clone(),
-            self.dispatch.clone(),
             worker.clone(),
         );
+        let link = self.pool_link();
         let on_message = Closure::<dyn FnMut(MessageEvent)>::new(move |ev: MessageEvent| {
             let started = web_time::Instant::now();
             let bytes = js_sys::Uint8Array::new(&ev.data()).to_vec();
-            let message = decode::<FromWorker>(&bytes);
-            if bytes.len() > 1 << 20 {
+            let size = bytes.len();
+            let message = read_message(bytes);
+            if size > 1 << 20 {
                 log::info!(
-                    "a pool worker's share: {} bytes read in {:.0} ms",
-                    bytes.len(),
+                    "a pool worker's share: {size} bytes read in {:.0} ms",
                     started.elapsed().as_secs_f64() * 1e3
                 );
             }
             match message {
-                Ok(FromWorker::Ready) => r.set(true),
-                Ok(
-                    m @ (FromWorker::CurvePart { .. }
-                    | FromWorker::SimulationPart { .. }
-                    | FromWorker::PartProgress { .. }),
-                ) => {
-                    if let Some(id) = to_pool(m, &run, &pool_inbox) {
-                        dispatch_next(id, &dispatch, &me, &run, &inbox);
-                    }
-                }
-                Ok(FromWorker::Error { id, message }) => {
+                Ok(Incoming::Other(FromWorker::Ready, _)) => r.set(true),
+                Ok(Incoming::Pool(m)) => receive(m, &me, &run, &link),
+                Ok(Incoming::Other(FromWorker::Error { id, message }, _)) => {
                     if let Some(id) = id.or_else(|| run.take()) {
                         inbox.borrow_mut().push(RunnerEvent::Failed { id, message });
                     }
@@ -496,7 +582,7 @@ impl WebBackend {
         let idle = self.ready.get()
             && self.running.get().is_none()
             && self.pending.is_none()
-            && self.shared.is_none();
+            && self.pool.borrow().shared.is_none();
         if self.pool_warmed || !idle {
             return;
         }
@@ -513,9 +599,7 @@ impl WebBackend {
                 live.worker.terminate();
             }
         }
-        self.shared = None;
-        *self.dispatch.borrow_mut() = None;
-        self.pool_inbox.borrow_mut().clear();
+        self.pool.borrow_mut().clear();
     }
 
     /// Posts the shares waiting for their helper's `Ready`.
@@ -571,7 +655,7 @@ impl WebBackend {
         }
         let job = Box::new(request.job.clone());
         if let Job::Curve { points, .. } = &request.job {
-            *self.dispatch.borrow_mut() = Some(Dispatch {
+            self.pool.borrow_mut().dispatch = Some(Dispatch {
                 id,
                 job: job.clone(),
                 points: *points,
@@ -584,8 +668,9 @@ impl WebBackend {
             let encoded = match &request.job {
                 // Every worker's first chunk; the rest as they finish ([`Dispatch`]).
                 Job::Curve { .. } => self
-                    .dispatch
+                    .pool
                     .borrow_mut()
+                    .dispatch
                     .as_mut()
                     .and_then(|d| d.next_chunk(id))
                     .unwrap_or_else(|| Err("a curve with no points to share".into())),
@@ -632,7 +717,7 @@ impl WebBackend {
                 }
             }
         };
-        self.shared = Some(Shared {
+        self.pool.borrow_mut().shared = Some(Shared {
             id,
             parts,
             arrived: 0,
@@ -647,135 +732,177 @@ impl WebBackend {
     fn abandon_shared(&mut self) {
         Backend::cancel(self);
     }
+}
 
-    /// Gathers the shares; when all have arrived, the worker assembles the answer.
-    fn gather(&mut self) {
-        let messages = std::mem::take(&mut *self.pool_inbox.borrow_mut());
-        for m in messages {
-            let Some(shared) = self.shared.as_mut() else {
-                continue;
-            };
-            let failed = match (m, &mut shared.pieces) {
-                (FromWorker::PartProgress { id, part, progress }, pieces) if id == shared.id => {
-                    if shared.fractions.len() <= part {
-                        shared.fractions.resize(part + 1, 0.0);
-                    }
-                    shared.fractions[part] = progress.fraction;
-                    let mean = match pieces {
-                        // Chunks of a curve weighed by their points ([`Dispatch`]).
-                        Pieces::Curve { job, .. } => {
-                            let sizes = self
-                                .dispatch
-                                .borrow()
-                                .as_ref()
-                                .map(|d| d.chunks.clone())
-                                .unwrap_or_default();
-                            let points = curve_points(job).unwrap_or(1).max(1);
-                            let done: f64 = sizes
-                                .iter()
-                                .zip(&shared.fractions)
-                                .map(|(n, f)| *n as f64 * f)
-                                .sum();
-                            done / points as f64
-                        }
-                        Pieces::Simulation { .. } => {
-                            shared.fractions.iter().sum::<f64>() / shared.parts as f64
-                        }
-                    };
-                    self.inbox.borrow_mut().push(RunnerEvent::Progress {
-                        id,
-                        progress: Progress::new(
-                            mean,
-                            format!("{} ({} workers)", progress.message, shared.parts),
-                        ),
-                    });
-                    None
-                }
-                (
-                    FromWorker::CurvePart { id, searches, .. },
-                    Pieces::Curve { searches: all, .. },
-                ) if id == shared.id => match searches {
-                    Ok(s) => {
-                        all.extend(s);
-                        shared.arrived += 1;
-                        None
-                    }
-                    Err(e) => Some(e),
-                },
-                (
-                    FromWorker::SimulationPart { id, share, .. },
-                    Pieces::Simulation { shares, .. },
-                ) if id == shared.id => match *share {
-                    Ok(s) => {
-                        shares.extend(s);
-                        shared.arrived += 1;
-                        None
-                    }
-                    Err(e) => Some(e),
-                },
-                _ => None,
-            };
-            if let Some(e) = failed {
-                self.inbox.borrow_mut().push(RunnerEvent::Done {
-                    id: shared.id,
-                    outcome: Box::new(Err(e)),
-                });
-                self.abandon_shared();
+/// A share or its progress, from the worker or a helper (`sender`, whose running job is
+/// `sender_running`), in the sender's message handler. A finished share ends the sender's
+/// running job only when it is that job's: a late share of an abandoned job must not clear the
+/// next job's. A chunk of a curve earns its sender the next one ([`dispatch_next`]), and the
+/// last share makes the assembly's request, posted at once ([`post_assembly`]).
+fn receive(m: PoolMessage, sender: &Worker, sender_running: &Cell<Option<u64>>, link: &PoolLink) {
+    let (finished, curve_chunk) = match &m {
+        PoolMessage::Read(FromWorker::CurvePart { id, .. }) => (Some(*id), Some(*id)),
+        PoolMessage::Read(FromWorker::SimulationPart { id, .. })
+        | PoolMessage::Share { id, .. } => (Some(*id), None),
+        PoolMessage::Read(_) => (None, None),
+    };
+    if finished.is_some() && finished == sender_running.get() {
+        sender_running.set(None);
+    }
+    let mut pool = link.pool.borrow_mut();
+    if let Some(id) = curve_chunk {
+        dispatch_next(id, &mut pool.dispatch, sender, sender_running, &link.inbox);
+    }
+    gather(&mut pool, m, &link.inbox);
+    post_assembly(&mut pool, &link.running, &link.inbox);
+}
+
+/// Adds a message to the shared job's shares (or its progress to the job's); when every share
+/// has arrived, the assembly's request is ready ([`Pool::assembly`]). A failed share ends the
+/// job, and the backend stops the pool.
+fn gather(pool: &mut Pool, m: PoolMessage, inbox: &RefCell<Vec<RunnerEvent>>) {
+    let Pool {
+        shared: Some(shared),
+        dispatch,
+        ..
+    } = pool
+    else {
+        return;
+    };
+    let failed = match (m, &mut shared.pieces) {
+        (PoolMessage::Read(FromWorker::PartProgress { id, part, progress }), pieces)
+            if id == shared.id =>
+        {
+            if shared.fractions.len() <= part {
+                shared.fractions.resize(part + 1, 0.0);
             }
+            shared.fractions[part] = progress.fraction;
+            let mean = match pieces {
+                // Chunks of a curve weighed by their points ([`Dispatch`]).
+                Pieces::Curve { job, .. } => {
+                    let sizes = dispatch
+                        .as_ref()
+                        .map(|d| d.chunks.as_slice())
+                        .unwrap_or(&[]);
+                    let points = curve_points(job).unwrap_or(1).max(1);
+                    let done: f64 = sizes
+                        .iter()
+                        .zip(&shared.fractions)
+                        .map(|(n, f)| *n as f64 * f)
+                        .sum();
+                    done / points as f64
+                }
+                Pieces::Simulation { .. } => {
+                    shared.fractions.iter().sum::<f64>() / shared.parts as f64
+                }
+            };
+            inbox.borrow_mut().push(RunnerEvent::Progress {
+                id,
+                progress: Progress::new(
+                    mean,
+                    format!("{} ({} workers)", progress.message, shared.parts),
+                ),
+            });
+            None
         }
-        let complete = self.shared.as_ref().is_some_and(|s| match &s.pieces {
-            Pieces::Curve { job, searches } => Some(searches.len()) == curve_points(job),
-            Pieces::Simulation { .. } => s.arrived == s.parts,
+        (
+            PoolMessage::Read(FromWorker::CurvePart { id, searches, .. }),
+            Pieces::Curve { searches: all, .. },
+        ) if id == shared.id => match searches {
+            Ok(s) => {
+                all.extend(s);
+                shared.arrived += 1;
+                None
+            }
+            Err(e) => Some(e),
+        },
+        // The worker that assembles kept its share.
+        (
+            PoolMessage::Read(FromWorker::SimulationPart { id, share, .. }),
+            Pieces::Simulation { .. },
+        ) if id == shared.id => match *share {
+            Ok(_) => {
+                shared.arrived += 1;
+                None
+            }
+            Err(e) => Some(e),
+        },
+        (PoolMessage::Share { id, bytes }, Pieces::Simulation { shares, .. })
+            if id == shared.id =>
+        {
+            shares.push(EncodedShare(bytes));
+            shared.arrived += 1;
+            None
+        }
+        _ => None,
+    };
+    if let Some(e) = failed {
+        inbox.borrow_mut().push(RunnerEvent::Done {
+            id: shared.id,
+            outcome: Box::new(Err(e)),
         });
-        if complete && let Some(shared) = self.shared.take() {
-            *self.dispatch.borrow_mut() = None;
-            let id = shared.id;
-            let started = web_time::Instant::now();
-            let message = match shared.pieces {
-                Pieces::Curve { job, searches } => ToWorker::CurveAssemble { id, job, searches },
-                Pieces::Simulation { request, shares } => ToWorker::SimulationAssemble {
-                    id,
-                    request,
-                    shares,
-                },
-            };
-            match encode(&message) {
-                Ok(bytes) => {
-                    log::info!(
-                        "job {id}: every share arrived; the assembly's request ({} bytes) encoded in {:.0} ms",
-                        bytes.len(),
-                        started.elapsed().as_secs_f64() * 1e3
-                    );
-                    self.pending_raw.push((id, bytes))
-                }
-                Err(e) => self.inbox.borrow_mut().push(RunnerEvent::Failed {
-                    id,
-                    message: format!("encoding the shares: {e}"),
-                }),
-            }
+        pool.clear();
+        pool.abandon = true;
+        return;
+    }
+    let complete = match &shared.pieces {
+        Pieces::Curve { job, searches } => Some(searches.len()) == curve_points(job),
+        Pieces::Simulation { .. } => shared.arrived == shared.parts,
+    };
+    if !complete {
+        return;
+    }
+    let Some(shared) = pool.shared.take() else {
+        return;
+    };
+    pool.dispatch = None;
+    let id = shared.id;
+    let started = web_time::Instant::now();
+    let message = match shared.pieces {
+        Pieces::Curve { job, searches } => ToWorker::CurveAssemble { id, job, searches },
+        Pieces::Simulation { request, shares } => ToWorker::SimulationAssemble {
+            id,
+            request,
+            shares,
+        },
+    };
+    match encode(&message) {
+        Ok(bytes) => {
+            log::info!(
+                "job {id}: every share arrived; the assembly's request ({} bytes) encoded in {:.0} ms",
+                bytes.len(),
+                started.elapsed().as_secs_f64() * 1e3
+            );
+            pool.assembly = Some((id, bytes));
         }
+        Err(e) => inbox.borrow_mut().push(RunnerEvent::Failed {
+            id,
+            message: format!("encoding the shares: {e}"),
+        }),
     }
 }
 
-/// A share or its progress, from the worker or a helper, for [`WebBackend::gather`]. A
-/// finished share ends the sender's running job only when it is that job's: a late share of
-/// an abandoned job must not clear the next job's. Returns the job's id when `m` is a chunk of
-/// a curve coming back, which earns its sender the next chunk ([`dispatch_next`]).
-fn to_pool(
-    m: FromWorker,
-    running: &Cell<Option<u64>>,
-    pool_inbox: &RefCell<Vec<FromWorker>>,
-) -> Option<u64> {
-    let (finished, curve_chunk) = match &m {
-        FromWorker::CurvePart { id, .. } => (Some(*id), Some(*id)),
-        FromWorker::SimulationPart { id, .. } => (Some(*id), None),
-        _ => (None, None),
+/// Posts the assembly's request to the backend's worker once it is ready (until then, the
+/// next flush tries again).
+fn post_assembly(pool: &mut Pool, running: &Cell<Option<u64>>, inbox: &RefCell<Vec<RunnerEvent>>) {
+    let Some(assembler) = pool.assembler.as_ref().filter(|a| a.ready.get()) else {
+        return;
     };
-    if finished.is_some() && finished == running.get() {
+    let Some((id, bytes)) = pool.assembly.take() else {
+        return;
+    };
+    running.set(Some(id));
+    let (array, transfer) = transferable(&bytes);
+    if let Err(e) = assembler
+        .worker
+        .post_message_with_transfer(&array, &transfer)
+    {
         running.set(None);
+        inbox.borrow_mut().push(RunnerEvent::Failed {
+            id,
+            message: format!("posting to the worker: {e:?}"),
+        });
     }
-    pool_inbox.borrow_mut().push(m);
-    curve_chunk
 }
 
 /// FNV-1a of an answer's bytes: the log line that lets a test compare answers across pools.
@@ -793,8 +920,7 @@ impl Backend for WebBackend {
             }
             self.spawn();
         }
-        self.shared = None;
-        *self.dispatch.borrow_mut() = None;
+        self.pool.borrow_mut().clear();
         if !self.share(id, &request) {
             self.pending = Some((id, request));
         }
@@ -811,6 +937,7 @@ impl Backend for WebBackend {
         if let Some(live) = self.live.take() {
             live.worker.terminate();
         }
+        self.pool.borrow_mut().assembler = None;
         self.running.set(None);
         self.pending = None;
         self.pending_raw.clear();
@@ -825,15 +952,19 @@ impl Backend for WebBackend {
     }
 
     fn drain(&mut self) -> Vec<RunnerEvent> {
-        self.gather();
-        // A worker of a shared job failed (it died, panicked or could not post): the job is
-        // over, so the others stop too instead of computing shares nobody will read.
-        let failed = self.shared.as_ref().is_some_and(|s| {
-            self.inbox
-                .borrow()
-                .iter()
-                .any(|e| matches!(e, RunnerEvent::Failed { id, .. } if *id == s.id))
-        });
+        // A worker of a shared job failed (it died, panicked or could not post, or its share
+        // is an error): the job is over, so the others stop too instead of computing shares
+        // nobody will read.
+        let failed = {
+            let pool = self.pool.borrow();
+            pool.abandon
+                || pool.shared.as_ref().is_some_and(|s| {
+                    self.inbox
+                        .borrow()
+                        .iter()
+                        .any(|e| matches!(e, RunnerEvent::Failed { id, .. } if *id == s.id))
+                })
+        };
         if failed {
             self.abandon_shared();
         }

@@ -318,8 +318,56 @@ fn simulation_threads(job: &Job) -> Result<Option<usize>> {
     }
 }
 
-/// Share `part` of `parts` of a `simulate` job for a pool of workers: the raw output of a
-/// contiguous range of its batches of paths (cut from the number of paths alone).
+/// A `simulate` job prepared once (its design, observer, closed loops and every path's
+/// sampling events) for the shares a pool worker runs and the assembly of all of them: the
+/// worker that assembles keeps the plan its own share built instead of building it again.
+pub struct SimulationPlan {
+    job: Job,
+    model: Model,
+    prepared: simulate::Prepared,
+}
+
+impl SimulationPlan {
+    /// Prepares a `simulate` job (the observer is synthesized here when the scenario asks).
+    pub fn new(job: &Job, progress: &mut dyn FnMut(Progress)) -> Result<Self> {
+        let threads = simulation_threads(job)?;
+        let model = job.model()?;
+        let prepared = simulate::Prepared::new(&model, threads, progress)?;
+        Ok(Self {
+            job: job.clone(),
+            model,
+            prepared,
+        })
+    }
+
+    /// Whether this is the plan of `job`.
+    pub fn is_for(&self, job: &Job) -> bool {
+        self.job == *job
+    }
+
+    /// Share `part` of `parts`: the raw output of a contiguous range of the job's batches of
+    /// paths (cut from the number of paths alone).
+    pub fn share(
+        &self,
+        part: usize,
+        parts: usize,
+        cancel: &CancelToken,
+        progress: &mut dyn FnMut(Progress),
+    ) -> Result<SimulationShare> {
+        let run = &self.model.simulation;
+        let batches = simulate::share_batches(run.paths, part, parts);
+        self.prepared.run_share(run, batches, cancel, progress)
+    }
+
+    /// The job's answer from shares that cover all its batches, in any order.
+    pub fn assemble(&self, shares: Vec<SimulationShare>, cancel: &CancelToken) -> Outcome {
+        cancel.check()?;
+        let report = self.prepared.assemble(&self.model, shares)?;
+        finite_answer(&self.job, JobOutput::Simulation(Box::new(report)))
+    }
+}
+
+/// Share `part` of `parts` of a `simulate` job for a pool of workers ([`SimulationPlan::share`]).
 /// [`assemble_simulation`] of every part gives the whole job's answer, bit for bit.
 pub fn simulation_share(
     job: &Job,
@@ -328,8 +376,7 @@ pub fn simulation_share(
     cancel: &CancelToken,
     progress: &mut dyn FnMut(Progress),
 ) -> Result<SimulationShare> {
-    let threads = simulation_threads(job)?;
-    simulate::simulate_share(&job.model()?, threads, part, parts, cancel, progress)
+    SimulationPlan::new(job, progress)?.share(part, parts, cancel, progress)
 }
 
 /// Path-steps below which sharing a Monte-Carlo between workers does not repay the pool's
@@ -355,16 +402,16 @@ pub fn simulation_shares(job: &Job) -> usize {
     crate::engine::batch_count(run.paths)
 }
 
-/// The answer of a `simulate` job from shares that cover all its batches, in any order.
+/// The answer of a `simulate` job from shares that cover all its batches, in any order
+/// ([`SimulationPlan::assemble`] of a plan built for it).
 pub fn assemble_simulation(
     job: &Job,
     shares: Vec<SimulationShare>,
     cancel: &CancelToken,
     progress: &mut dyn FnMut(Progress),
 ) -> Outcome {
-    let threads = simulation_threads(job)?;
-    let report = simulate::assemble(&job.model()?, threads, shares, cancel, progress)?;
-    finite_answer(job, JobOutput::Simulation(Box::new(report)))
+    cancel.check()?;
+    SimulationPlan::new(job, progress)?.assemble(shares, cancel)
 }
 
 fn dispatch(job: &Job, cancel: &CancelToken, progress: &mut dyn FnMut(Progress)) -> Outcome {

@@ -255,7 +255,7 @@ fn exact_mean_if_poisson(
 /// What a Monte-Carlo needs before its paths run, the same in every worker that shares it:
 /// the design, the observer (given, or synthesized and certified), the closed loops, the
 /// sampling events of every path.
-struct Prepared {
+pub(super) struct Prepared {
     design: Design,
     moment_plan: Option<super::cost::MomentPlan>,
     q: DMatrix<f64>,
@@ -272,7 +272,7 @@ struct Prepared {
 }
 
 impl Prepared {
-    fn new(
+    pub(super) fn new(
         model: &Model,
         threads: Option<usize>,
         progress: &mut dyn FnMut(Progress),
@@ -378,7 +378,7 @@ pub struct SimulationShare {
 }
 
 /// The batches share `part` of `parts` runs: contiguous, cut from the batch count alone.
-fn share_batches(paths: usize, part: usize, parts: usize) -> std::ops::Range<usize> {
+pub(super) fn share_batches(paths: usize, part: usize, parts: usize) -> std::ops::Range<usize> {
     let batches = batch_count(paths);
     let parts = parts.max(1);
     batches * part / parts..batches * (part + 1) / parts
@@ -386,7 +386,7 @@ fn share_batches(paths: usize, part: usize, parts: usize) -> std::ops::Range<usi
 
 impl Prepared {
     /// Runs the batches `batches` of the observer's loop and of the baseline's.
-    fn run_share(
+    pub(super) fn run_share(
         &self,
         run: &SimulationSettings,
         batches: std::ops::Range<usize>,
@@ -405,7 +405,11 @@ impl Prepared {
     }
 
     /// The report from shares that cover every batch: merged in batch order, then finished.
-    fn assemble(&self, model: &Model, shares: Vec<SimulationShare>) -> Result<SimulationReport> {
+    pub(super) fn assemble(
+        &self,
+        model: &Model,
+        shares: Vec<SimulationShare>,
+    ) -> Result<SimulationReport> {
         let run = &model.simulation;
         let (observer, baseline): (Vec<_>, Vec<_>) =
             shares.into_iter().map(|s| (s.observer, s.baseline)).unzip();
@@ -424,32 +428,6 @@ impl Prepared {
         };
         finish(model, self, EngineSummary::of(observed), baseline)
     }
-}
-
-/// Runs share `part` of `parts` of the Monte-Carlo of a validated model.
-pub(super) fn simulate_share(
-    model: &Model,
-    threads: Option<usize>,
-    part: usize,
-    parts: usize,
-    cancel: &CancelToken,
-    progress: &mut dyn FnMut(Progress),
-) -> Result<SimulationShare> {
-    let run = &model.simulation;
-    let prepared = Prepared::new(model, threads, progress)?;
-    prepared.run_share(run, share_batches(run.paths, part, parts), cancel, progress)
-}
-
-/// The Monte-Carlo's answer from shares that cover all its batches (the pool's last step).
-pub(super) fn assemble(
-    model: &Model,
-    threads: Option<usize>,
-    shares: Vec<SimulationShare>,
-    cancel: &CancelToken,
-    progress: &mut dyn FnMut(Progress),
-) -> Result<SimulationReport> {
-    cancel.check()?;
-    Prepared::new(model, threads, progress)?.assemble(model, shares)
 }
 
 /// Runs the Monte-Carlo of a validated model on `threads` threads (all cores when None), its

@@ -113,6 +113,17 @@ struct MessageHead {
     id: Option<u64>,
 }
 
+/// A [`FromWorker::SimulationPart`] as the worker that assembles reads it: decoding it as a
+/// `FromWorker` would link every answer's decoder into the worker (+95 kB of its gzip), and
+/// the error's, +25 kB (the page reports a failed share itself: it decodes small messages).
+#[derive(Deserialize)]
+struct SharePart {
+    #[serde(rename = "type")]
+    kind: String,
+    id: u64,
+    share: Box<Result<Option<SimulationShare>, serde::de::IgnoredAny>>,
+}
+
 /// The job of an encoded [`FromWorker::SimulationPart`], without decoding its share; None for
 /// any other message.
 pub fn share_head(bytes: &[u8]) -> Option<u64> {
@@ -291,10 +302,10 @@ impl WorkerState {
         };
         let shares = encoded
             .iter()
-            .filter_map(|EncodedShare(bytes)| match decode::<FromWorker>(bytes) {
-                Ok(FromWorker::SimulationPart { id: of, share, .. }) if of == id => {
-                    (*share).transpose()
-                }
+            .filter_map(|EncodedShare(bytes)| match decode::<SharePart>(bytes) {
+                Ok(m) if m.kind == "simulation_part" && m.id == id => (*m.share)
+                    .map_err(|_| CoreError::Internal(format!("a share of job {id} failed")))
+                    .transpose(),
                 Ok(_) => Some(Err(CoreError::Internal(format!(
                     "a share forwarded for job {id} is not one of its shares"
                 )))),

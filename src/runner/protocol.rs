@@ -104,8 +104,9 @@ impl<'de> Deserialize<'de> for EncodedShare {
     }
 }
 
-/// The fields of a worker message that say what it is, read without the rest (serde skips the
-/// other fields, and CBOR skips a byte string by its length).
+/// The fields of a worker message that say what it is, read without decoding the rest (serde
+/// ignores the other fields; ciborium still reads an ignored byte string into a buffer and
+/// drops it, a copy of the share's bytes, but no array of numbers is built).
 #[derive(Deserialize)]
 struct MessageHead {
     #[serde(rename = "type")]
@@ -295,14 +296,15 @@ impl WorkerState {
         send: &mut dyn FnMut(FromWorker),
     ) {
         let (kept, plan) = match self.kept_share.take() {
-            Some((kept_id, share, plan)) if kept_id == id && plan.is_for(&request.job) => {
-                (Some(share), Some(plan))
+            Some((kept_id, share, plan)) if kept_id == id => {
+                (Some(share), plan.is_for(&request.job).then_some(plan))
             }
             _ => (None, None),
         };
+        // Each forwarded share is dropped once decoded: a pool of 4 on 2000 paths ships ~50 MB.
         let shares = encoded
-            .iter()
-            .filter_map(|EncodedShare(bytes)| match decode::<SharePart>(bytes) {
+            .into_iter()
+            .filter_map(|EncodedShare(bytes)| match decode::<SharePart>(&bytes) {
                 Ok(m) if m.kind == "simulation_part" && m.id == id => (*m.share)
                     .map_err(|_| CoreError::Internal(format!("a share of job {id} failed")))
                     .transpose(),

@@ -180,10 +180,12 @@ enum Incoming {
 const FORWARDED_SHARE_BYTES: usize = 1 << 16;
 
 /// Reads a worker's message. A Monte-Carlo share keeps the bytes its sender encoded, and a
-/// large one is not decoded on the page at all (Example 1 with 2000 paths: 17 MB, which the
-/// page used to decode and encode again for the assembly).
-fn read_message(bytes: Vec<u8>) -> Result<Incoming, String> {
-    if bytes.len() > FORWARDED_SHARE_BYTES
+/// large one from a helper (`helper`: the backend's worker keeps its own share, and its large
+/// messages are answers) is not decoded on the page at all (Example 1 with 2000 paths: 17 MB,
+/// which the page used to decode and encode again for the assembly).
+fn read_message(bytes: Vec<u8>, helper: bool) -> Result<Incoming, String> {
+    if helper
+        && bytes.len() > FORWARDED_SHARE_BYTES
         && let Some(id) = share_head(&bytes)
     {
         return Ok(Incoming::Pool(PoolMessage::Share { id, bytes }));
@@ -317,7 +319,7 @@ impl WebBackend {
         let link = self.pool_link();
         let on_message = Closure::<dyn FnMut(MessageEvent)>::new(move |ev: MessageEvent| {
             let bytes = js_sys::Uint8Array::new(&ev.data()).to_vec();
-            let event = match read_message(bytes) {
+            let event = match read_message(bytes, false) {
                 Ok(Incoming::Pool(m)) => {
                     receive(m, &me, &running, &link);
                     None
@@ -517,7 +519,7 @@ impl WebBackend {
             let started = web_time::Instant::now();
             let bytes = js_sys::Uint8Array::new(&ev.data()).to_vec();
             let size = bytes.len();
-            let message = read_message(bytes);
+            let message = read_message(bytes, true);
             if size > 1 << 20 {
                 log::info!(
                     "a pool worker's share: {size} bytes read in {:.0} ms",

@@ -35,40 +35,66 @@ const browser = await chromium.launch({
   }
 }
 const rows = [];
-for (const preset of ["example1", "two-output"]) {
-  const one = await curveRun(browser, base, preset, 1);
-  const pool = await curveRun(browser, base, preset, 0);
-  if (one.error || pool.error) {
-    console.error(one.error ?? pool.error);
+// One run of a job in the browser moves by ±30 % with this machine's load, which once made a
+// pool look slower than one worker (0.97×) and then 2.25× faster with no change to the pool.
+// So one worker and the pool run in turn, several rounds, and the medians are reported.
+const median = (v) => {
+  const s = [...v].sort((a, b) => a - b);
+  return s.length % 2 ? s[(s.length - 1) / 2] : (s[s.length / 2 - 1] + s[s.length / 2]) / 2;
+};
+const secs = (v) => v.map((ms) => (ms / 1000).toFixed(2)).join("/");
+const fail = (r) => {
+  if (r.error) {
+    console.error(r.error);
     process.exit(1);
   }
-  const same = one.fnv === pool.fnv && one.bytes === pool.bytes;
-  console.log(`${preset}: 1 worker ${one.ms} ms, pool of ${pool.pool} (${pool.cores} cores) ${pool.ms} ms, answers ${same ? "identical" : "DIFFERENT"} (${pool.bytes} bytes, fnv ${pool.fnv})`);
+  return r;
+};
+for (const [preset, rounds] of [["example1", 5], ["two-output", 1]]) {
+  const one = [];
+  const pool = [];
+  let same = true;
+  let last;
+  for (let r = 0; r < rounds; r++) {
+    const a = fail(await curveRun(browser, base, preset, 1));
+    const b = fail(await curveRun(browser, base, preset, 0));
+    same &&= a.fnv === b.fnv && a.bytes === b.bytes;
+    one.push(a.ms);
+    pool.push(b.ms);
+    last = b;
+  }
+  console.log(`${preset}: 1 worker ${one.join("/")} ms, pool of ${last.pool} (${last.cores} cores) ${pool.join("/")} ms, answers ${same ? "identical" : "DIFFERENT"} (${last.bytes} bytes, fnv ${last.fnv})`);
   rows.push({
-    what: `25-point λ(γ) curve, ${preset}, γ 0.02–0.12, pool of ${pool.pool} workers`,
-    time_s: pool.ms / 1000,
-    baseline: `1 worker ${(one.ms / 1000).toFixed(2)} s`,
-    ratio: `${(one.ms / pool.ms).toFixed(2)}×${same ? ", same answer" : ", DIFFERENT answer"}`,
+    what: `25-point λ(γ) curve, ${preset}, γ 0.02–0.12, pool of ${last.pool} workers` +
+      (rounds > 1 ? `, median of ${rounds} runs in turn with 1 worker (pool ${secs(pool)} s)` : ""),
+    time_s: median(pool) / 1000,
+    baseline: `1 worker ${(median(one) / 1000).toFixed(2)} s` + (rounds > 1 ? ` (${secs(one)} s)` : ""),
+    ratio: `${(median(one) / median(pool)).toFixed(2)}×${same ? ", same answer" : ", DIFFERENT answer"}`,
   });
   if (!same) process.exitCode = 1;
 }
-// The Monte-Carlo of Example 1 with 2000 paths (63 batches), three runs in one page each: the
-// last one is reported (the pool's helpers are running by then; each run draws new paths, so
-// the answers are compared run by run).
+// The Monte-Carlo of Example 1 with 2000 paths (63 batches), three runs in each of three
+// pages per pool size, in turn; the first run of a page is left out (the pool's helpers start
+// during it). Each run draws new paths, so the answers are compared run by run.
 {
-  const one = await monteCarloRun(browser, base, "example1", 1, 2000, 3);
-  const pool = await monteCarloRun(browser, base, "example1", 0, 2000, 3);
-  if (one.error || pool.error) {
-    console.error(one.error ?? pool.error);
-    process.exit(1);
+  const one = [];
+  const pool = [];
+  let same = true;
+  let last;
+  for (let r = 0; r < 3; r++) {
+    const a = fail(await monteCarloRun(browser, base, "example1", 1, 2000, 3));
+    const b = fail(await monteCarloRun(browser, base, "example1", 0, 2000, 3));
+    same &&= a.fnv === b.fnv && a.bytes === b.bytes;
+    one.push(...a.all.slice(1));
+    pool.push(...b.all.slice(1));
+    last = b;
   }
-  const same = one.fnv === pool.fnv && one.bytes === pool.bytes;
-  console.log(`Monte-Carlo: 1 worker ${one.all.join("/")} ms, pool of ${pool.pool} ${pool.all.join("/")} ms, answers ${same ? "identical" : "DIFFERENT"} (${pool.bytes} bytes, fnv ${pool.fnv})`);
+  console.log(`Monte-Carlo: 1 worker ${one.join("/")} ms, pool of ${last.pool} ${pool.join("/")} ms, answers ${same ? "identical" : "DIFFERENT"} (${last.bytes} bytes, fnv ${last.fnv})`);
   rows.push({
-    what: `Monte-Carlo, example1, 2000 paths × 2000 steps, pool of ${pool.pool} workers (third run)`,
-    time_s: pool.ms / 1000,
-    baseline: `1 worker ${(one.ms / 1000).toFixed(2)} s`,
-    ratio: `${(one.ms / pool.ms).toFixed(2)}×${same ? ", same answer" : ", DIFFERENT answer"}`,
+    what: `Monte-Carlo, example1, 2000 paths × 2000 steps, pool of ${last.pool} workers, median of runs 2–3 of 3 pages each, in turn with 1 worker (pool ${secs(pool)} s)`,
+    time_s: median(pool) / 1000,
+    baseline: `1 worker ${(median(one) / 1000).toFixed(2)} s (${secs(one)} s)`,
+    ratio: `${(median(one) / median(pool)).toFixed(2)}×${same ? ", same answer" : ", DIFFERENT answer"}`,
   });
   if (!same) process.exitCode = 1;
 }

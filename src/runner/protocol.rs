@@ -622,22 +622,27 @@ mod tests {
         }
     }
 
+    /// Example 1's Monte-Carlo with `paths` paths to `horizon`, on one thread.
+    fn example1_simulation(paths: usize, horizon: f64) -> Job {
+        let (scenario, _) = Scenario::from_json(include_str!("../../assets/presets/example1.json"))
+            .expect("preset");
+        Job::Simulate {
+            scenario,
+            overrides: sporadic_core::SimulationOverrides {
+                paths: Some(paths),
+                horizon: Some(horizon),
+                threads: Some(1),
+                ..Default::default()
+            },
+        }
+    }
+
     /// A Monte-Carlo shared between workers (any pool, through the worker encoding, shares in
     /// any order) is the same answer, byte for byte, as one worker's, and the assembling
     /// worker keeps the full run for the export.
     #[test]
     fn a_monte_carlo_shared_by_a_pool_is_byte_identical_to_one_worker() {
-        let (scenario, _) = Scenario::from_json(include_str!("../../assets/presets/example1.json"))
-            .expect("preset");
-        let job = Job::Simulate {
-            scenario,
-            overrides: sporadic_core::SimulationOverrides {
-                paths: Some(90),
-                horizon: Some(4.0),
-                threads: Some(1),
-                ..Default::default()
-            },
-        };
+        let job = example1_simulation(90, 4.0);
         let request = Request {
             job: job.clone(),
             display: Some(50),
@@ -713,17 +718,7 @@ mod tests {
     /// reason instead of being dropped or panicking.
     #[test]
     fn a_monte_carlo_assembly_rejects_a_foreign_or_broken_share() {
-        let (scenario, _) = Scenario::from_json(include_str!("../../assets/presets/example1.json"))
-            .expect("preset");
-        let job = Job::Simulate {
-            scenario,
-            overrides: sporadic_core::SimulationOverrides {
-                paths: Some(40),
-                horizon: Some(2.0),
-                threads: Some(1),
-                ..Default::default()
-            },
-        };
+        let job = example1_simulation(40, 2.0);
         let request = Request::from(job.clone());
         let mut helper = WorkerState::default();
         let mut sent = Vec::new();

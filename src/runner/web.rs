@@ -261,7 +261,8 @@ pub struct WebBackend {
     exports: Vec<u64>,
     /// The job the worker is running.
     running: Rc<Cell<Option<u64>>>,
-    /// Messages for the worker waiting for `Ready` (a share of a curve, its assembly).
+    /// Messages for the worker waiting for `Ready` (its first chunk of a curve or its share of a
+    /// Monte-Carlo; the assembly waits in `Pool::assembly`).
     pending_raw: Vec<(u64, Vec<u8>)>,
     /// The pool's helpers (started once the worker is first idle, or at the first shared job,
     /// and kept for the next).

@@ -373,6 +373,29 @@ impl ObserverLmi {
         self.in_coordinates(factor(&certified.p1)?, factor(&certified.p2)?)
     }
 
+    /// [`Self::in_coordinates_of`] for a point on the boundary of P ⪰ 0, the single SDP's
+    /// optimum (P1 ⪰ 0 there: λ_min(P1) = 1e-8–1e-6 against λ_max ≈ 450 on Example 1, and
+    /// slightly negative at reduced accuracy): when P is not positive definite it is shifted
+    /// to P + σ I with λ_min = 1e-9·λ_max. Only the coordinates change, not what is checked.
+    pub(crate) fn in_coordinates_near(&self, point: &LmiUnknowns) -> Option<Self> {
+        if let Some(posed) = self.in_coordinates_of(point) {
+            return Some(posed);
+        }
+        let shifted = |p: &DMatrix<f64>| -> Option<DMatrix<f64>> {
+            let e = symmetric_eigenvalues(p).ok()?;
+            let (&lo, &hi) = (e.first()?, e.last()?);
+            let sigma = (1e-9 * hi.abs() - lo).max(0.0);
+            (sigma.is_finite() && hi > 0.0)
+                .then(|| p + DMatrix::identity(p.nrows(), p.ncols()) * sigma)
+        };
+        let regular = LmiUnknowns {
+            p1: shifted(&point.p1)?,
+            p2: shifted(&point.p2)?,
+            ..point.clone()
+        };
+        self.in_coordinates_of(&regular)
+    }
+
     /// The unknowns of a solver's point, in the design's coordinates.
     fn unknowns_of(&self, x: &[f64]) -> LmiUnknowns {
         let u = self.layout.unpack(x);
@@ -570,8 +593,13 @@ impl ObserverLmi {
     /// (P1 ⪰ I, P2 ⪰ I, LMI ⪯ −εI) divided by its scalar P2 is feasible here, so this optimum
     /// is at most λ_min; the solver's *dual* objective bounds the optimum from below whatever
     /// the primal accuracy, so it is the value returned (None when the solve is not
-    /// trustworthy). The bound starts a bracket; it is never an answer.
-    pub fn min_rate_lower_bound(&self, decay: DecayRate) -> Result<(Option<f64>, SolverReport)> {
+    /// trustworthy). The bound starts a bracket; it is never an answer. The solver's point
+    /// (P2 = 1) comes with it when it claims one: the search poses its first probes in that
+    /// point's coordinates ([`Self::in_coordinates_near`]).
+    pub fn min_rate_lower_bound(
+        &self,
+        decay: DecayRate,
+    ) -> Result<(Option<f64>, SolverReport, Option<LmiUnknowns>)> {
         let (n, p) = (self.layout.n, self.layout.p);
         debug_assert_eq!(p, 1);
         let d = n + p;
@@ -595,13 +623,15 @@ impl ObserverLmi {
             AffineSymMap::from_linear(n, nv, &DMatrix::zeros(n, n), |x| sym_from_vars(x, 0, n));
         problem.add_psd(p1);
         let solution = problem.solve()?;
+        let point = (solution.report.claims_solution() && solution.x.iter().all(|v| v.is_finite()))
+            .then(|| layout.unpack(&solution.x[..nv - 1]));
         let report = solution.report;
         let dual = report.dual_objective;
         // A dual objective from a solve that did not converge bounds nothing; the solver's
         // tolerance (1e-8 relative) is given back so the bound stays below the optimum.
         let bound = (report.status == crate::sdp::SolverStatus::Solved && dual.is_finite())
             .then(|| dual - 1e-6 * dual.abs().max(1.0));
-        Ok((bound, report))
+        Ok((bound, report, point))
     }
 }
 
@@ -688,6 +718,32 @@ mod tests {
             err <= 1e-9 * design_lmi.abs().max(),
             "LMI(mapped point) − Tᵀ LMI'(point) T = {err:e}"
         );
+    }
+
+    /// The single SDP's optimum has P1 ⪰ 0 singular, or slightly indefinite at reduced
+    /// accuracy: its coordinates exist all the same (shifted to λ_min = 1e-9·λ_max), and in
+    /// them Example 1 certifies just above the dual bound, where its own coordinates do not.
+    #[test]
+    fn example1_certifies_just_above_the_dual_bound_in_the_single_sdps_coordinates() {
+        let (lmi, margin) = lmi_of(include_str!("../../../assets/presets/example1.json"));
+        let decay = DecayRate(0.1);
+        let (bound, report, point) = lmi.min_rate_lower_bound(decay).expect("solves");
+        let (bound, point) = (bound.expect("a dual bound"), point.expect("a point"));
+        assert!(report.claims_solution());
+        let above = SamplingRate(bound / (1.0 - 1e-3));
+        let posed = lmi.in_coordinates_near(&point).expect("coordinates");
+        let framed = posed.solve(above, decay, margin).expect("solves");
+        assert!(framed.certified, "{:?}", framed.solver.status);
+        let own = lmi.solve(above, decay, margin).expect("solves");
+        assert!(!own.certified, "{:?}", own.certificate);
+        // A P1 with an eigenvalue of −1e-7 (as `AlmostSolved` returns) still gives coordinates.
+        let e = symmetric_eigenvalues(&point.p1).expect("eigenvalues");
+        let indefinite = LmiUnknowns {
+            p1: &point.p1 - DMatrix::identity(8, 8) * (e[0] + 1e-7),
+            ..point.clone()
+        };
+        assert!(lmi.in_coordinates_of(&indefinite).is_none());
+        assert!(lmi.in_coordinates_near(&indefinite).is_some());
     }
 
     #[test]

@@ -392,6 +392,22 @@ impl<'a> Prober<'a> {
         })
     }
 
+    /// A probe posed in the design's coordinates whatever this search has learnt (a λ
+    /// expected below the boundary), after which the search's frame is kept, or replaced by
+    /// this probe's point if it certified.
+    fn probe_in_design_coordinates(
+        &mut self,
+        rate: SamplingRate,
+        decay: DecayRate,
+    ) -> Result<Probe> {
+        let frame = self.frame.take();
+        let probe = self.probe(rate, decay);
+        if self.frame.is_none() {
+            self.frame = frame;
+        }
+        probe
+    }
+
     fn probe(&mut self, rate: SamplingRate, decay: DecayRate) -> Result<Probe> {
         self.cancel.check()?;
         if !self.take() {
@@ -633,6 +649,17 @@ const FIRST_CANDIDATE_OFFSET: f64 = 4.0;
 /// most this many tolerances wide.
 const CLOSING_BRACKET: f64 = 16.0;
 
+/// The λ that closes a bracket [lo, λ] at once: λ − lo just within tol·λ.
+fn closing_rate(lo: f64, tol: f64) -> f64 {
+    lo / (1.0 - tol) * (1.0 - 1e-12)
+}
+
+/// The lower end a p = 1 search tries when the single SDP gave its optimum λ* but no dual
+/// bound: just below λ*, which stopped at a duality gap of ~1e-8.
+fn unbounded_base(star: f64) -> f64 {
+    star * (1.0 - 1e-6)
+}
+
 /// Largest λ tried before declaring γ out of reach.
 const MAX_SAMPLING_RATE: f64 = 1e6;
 
@@ -677,13 +704,20 @@ fn min_rate_search(
     let mut proven = necessary;
     let mut candidate = None;
     if design.dims.outputs == 1 {
-        let (bound, report) = lmi.min_rate_lower_bound(decay)?;
+        let (bound, report, point) = lmi.min_rate_lower_bound(decay)?;
         if let Some(star) = report
             .objective
             .filter(|v| *v > 0.0 && report.claims_solution())
         {
             method = MinRateMethod::SingleSdp;
             candidate = Some(star);
+            // The single SDP's optimum lies on the boundary the search brackets: posed in
+            // its coordinates, the probes near λ_min converge in 7–8 iterations where the
+            // design's take 16–18, and certify at 1 + tol where the design's do not
+            // (Example 1). Its points are checked in the design's coordinates as always.
+            if let Some(u) = &point {
+                prober.frame = lmi.in_coordinates_near(u);
+            }
         }
         if let Some(b) = bound {
             proven = proven.max(b);
@@ -708,15 +742,24 @@ fn min_rate_search(
     // never certifies (Example 1), so with its dual bound as the bracket's lower end the
     // first probe is at 1 + 4·tol. Without the bound (the solve ended `AlmostSolved`), the
     // probe at 1 + tol is kept: not certified, it is the lower end.
+    //
+    // Posed in the single SDP's coordinates, the first probe is the one that closes the
+    // bracket at once, at base/(1 − tol): base is the dual bound, or without it (the solve
+    // ended `AlmostSolved`) the optimum itself, which a probe below then confirms.
+    let framed = prober.frame.is_some();
     if let Some(star) = candidate {
         let bounded = proven >= star * (1.0 - tol);
-        let mut delta = if bounded {
+        let mut delta = if bounded && !framed {
             FIRST_CANDIDATE_OFFSET * tol
         } else {
             tol
         };
-        for _ in 0..4 {
-            let rate = star * (1.0 + delta) + 1e-9;
+        for rung in 0..4 {
+            let rate = if rung == 0 && framed {
+                closing_rate(if bounded { lo } else { unbounded_base(star) }, tol)
+            } else {
+                star * (1.0 + delta) + 1e-9
+            };
             let probe = prober.probe(SamplingRate(rate), decay)?;
             let done = probe.verdict == Verdict::Certified;
             consider(rate, probe, &mut lo, &mut best);
@@ -748,12 +791,37 @@ fn min_rate_search(
     if candidate.is_some()
         && let Some(hi) = best.as_ref().map(|(r, _)| *r)
     {
-        let closing = lo / (1.0 - tol) * (1.0 - 1e-12);
+        let closing = closing_rate(lo, tol);
         let width = hi - lo;
         if closing < hi && width > tol * hi.max(decay.get()) && width <= CLOSING_BRACKET * tol * hi
         {
             let probe = prober.probe(SamplingRate(closing), decay)?;
             consider(closing, probe, &mut lo, &mut best);
+        }
+    }
+    // p = 1 without the dual bound, certified at base/(1 − tol) in the single SDP's
+    // coordinates: the bracket's lower end is sought downward from base, by base itself and
+    // then 8 and 64 tolerances below, until one does not certify, instead of by bisection
+    // from the necessary bound (Example 1, γ = 0.045: one probe where the bisection took
+    // six). Below the boundary the design's coordinates prove infeasibility, where a
+    // certified point's fail numerically (15 iterations, against 11 lost and then 16).
+    if let Some(star) = candidate
+        && framed
+        && best
+            .as_ref()
+            .is_some_and(|(r, _)| *r == closing_rate(unbounded_base(star), tol))
+    {
+        let base = unbounded_base(star);
+        for below in [base, base * (1.0 - 8.0 * tol), base * (1.0 - 64.0 * tol)] {
+            if below <= lo || prober.exhausted {
+                break;
+            }
+            let probe = prober.probe_in_design_coordinates(SamplingRate(below), decay)?;
+            let certified = probe.verdict == Verdict::Certified;
+            consider(below, probe, &mut lo, &mut best);
+            if !certified {
+                break;
+            }
         }
     }
     // The bisection while the solver gives verdicts; then a descent from the answer in
@@ -1219,25 +1287,53 @@ mod tests {
     }
 
     /// With the single SDP's dual bound as the lower end, Example 1's min-rate search takes
-    /// three probes: λ⋆(1 + 4·tol) certifies, the λ that closes the bracket at once
-    /// (bound/(1 − tol), posed in that point's coordinates) certifies, and the check 1 %
-    /// below the answer does not (six probes when the first was at λ⋆(1 + tol), which never
-    /// certified on Example 1; four with two bisection steps instead of the closing λ).
+    /// two probes: the λ that closes the bracket at once (bound/(1 − tol), posed in the
+    /// coordinates of the single SDP's optimum) certifies, and the check 1 % below the
+    /// answer does not. Posed in the design's coordinates it took three: λ⋆(1 + 4·tol) first,
+    /// then the closing λ in that point's coordinates (six when the first was at
+    /// λ⋆(1 + tol), which never certified there).
     #[test]
-    fn example1_min_rate_from_the_dual_bound_takes_three_probes() {
+    fn example1_min_rate_from_the_dual_bound_takes_two_probes() {
         let d = example1();
         let r = min_rate(&d, DecayRate(0.1), 1e-3, &CancelToken::new()).expect("runs");
         assert_eq!(r.method, MinRateMethod::SingleSdp);
         let lambda_min = r.sampling_rate_min.expect("certified");
         let bound = r.sampling_rate_lower_bound;
         assert!(bound > r.necessary_sampling_rate, "the dual bound was used");
-        assert_eq!(r.steps.len(), 3, "{:?}", r.steps);
+        assert_eq!(r.steps.len(), 2, "{:?}", r.steps);
         assert_eq!(
-            r.steps[1].sampling_rate, lambda_min,
+            r.steps[0].sampling_rate, lambda_min,
             "the closing λ is the answer"
         );
+        assert!(r.steps[0].certified && !r.steps[1].certified);
+        assert_eq!(r.steps[1].sampling_rate, 0.99 * lambda_min, "synth's check");
         assert!(lambda_min - bound <= BISECTION_TOLERANCE * lambda_min);
         assert!(lambda_min <= bound * (1.0 + 1.01 * BISECTION_TOLERANCE));
+        assert!(r.design.verified);
+    }
+
+    /// Where the single SDP ends `AlmostSolved` (Example 1, γ = 0.045) there is no dual
+    /// bound, and the lower end is a probe just below its optimum λ⋆: three probes, the
+    /// bracket one tolerance wide, where the search from the necessary bound took four and
+    /// ended 0.1 % higher (the first probe, at λ⋆(1 + tol) in the design's coordinates, did
+    /// not certify).
+    #[test]
+    fn example1_min_rate_without_the_dual_bound_probes_just_below_the_single_sdps_optimum() {
+        let d = example1();
+        let r = min_rate(&d, DecayRate(0.045), 1e-3, &CancelToken::new()).expect("runs");
+        assert_eq!(r.method, MinRateMethod::SingleSdp);
+        assert_eq!(
+            r.sampling_rate_lower_bound, r.necessary_sampling_rate,
+            "no dual bound"
+        );
+        let lambda_min = r.sampling_rate_min.expect("certified");
+        let [lo, hi] = r.sampling_rate_bracket.expect("a bracket");
+        assert_eq!(hi, lambda_min);
+        assert!(hi - lo <= BISECTION_TOLERANCE * hi, "[{lo}, {hi}]");
+        assert_eq!(r.steps.len(), 3, "{:?}", r.steps);
+        assert!(r.steps[0].certified && r.steps[0].sampling_rate == lambda_min);
+        assert!(!r.steps[1].certified && r.steps[1].sampling_rate == lo);
+        assert!(!r.steps[2].certified && r.steps[2].sampling_rate == 0.99 * lambda_min);
         assert!(r.design.verified);
     }
 

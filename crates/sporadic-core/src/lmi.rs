@@ -375,8 +375,9 @@ impl ObserverLmi {
 
     /// [`Self::in_coordinates_of`] for a point on the boundary of P ⪰ 0, the single SDP's
     /// optimum (P1 ⪰ 0 there: λ_min(P1) = 1e-8–1e-6 against λ_max ≈ 450 on Example 1, and
-    /// slightly negative at reduced accuracy): when P is not positive definite it is shifted
-    /// to P + σ I with λ_min = 1e-9·λ_max. Only the coordinates change, not what is checked.
+    /// down to −5e-7 at reduced accuracy): when P's Cholesky factor fails it is shifted to
+    /// P + σ I with λ_min = 1e-9·λ_max, if λ_min ≥ −1e-6·λ_max (None beyond: not a point on
+    /// the boundary). Only the coordinates change, not what is checked.
     pub(crate) fn in_coordinates_near(&self, point: &LmiUnknowns) -> Option<Self> {
         if let Some(posed) = self.in_coordinates_of(point) {
             return Some(posed);
@@ -384,8 +385,8 @@ impl ObserverLmi {
         let shifted = |p: &DMatrix<f64>| -> Option<DMatrix<f64>> {
             let e = symmetric_eigenvalues(p).ok()?;
             let (&lo, &hi) = (e.first()?, e.last()?);
-            let sigma = (1e-9 * hi.abs() - lo).max(0.0);
-            (sigma.is_finite() && hi > 0.0)
+            let sigma = (1e-9 * hi - lo).max(0.0);
+            (sigma.is_finite() && hi > 0.0 && lo >= -1e-6 * hi)
                 .then(|| p + DMatrix::identity(p.nrows(), p.ncols()) * sigma)
         };
         let regular = LmiUnknowns {
@@ -743,7 +744,15 @@ mod tests {
             ..point.clone()
         };
         assert!(lmi.in_coordinates_of(&indefinite).is_none());
-        assert!(lmi.in_coordinates_near(&indefinite).is_some());
+        let shifted = lmi.in_coordinates_near(&indefinite).expect("coordinates");
+        let framed = shifted.solve(above, decay, margin).expect("solves");
+        assert!(framed.certified, "{:?}", framed.solver.status);
+        // Far from P ⪰ 0 it is not a boundary point: no coordinates.
+        let far = LmiUnknowns {
+            p1: &point.p1 - DMatrix::identity(8, 8) * (e[0] + 1e-3 * e[7]),
+            ..point.clone()
+        };
+        assert!(lmi.in_coordinates_near(&far).is_none());
     }
 
     #[test]

@@ -642,7 +642,8 @@ impl std::fmt::Display for MinRateMethod {
     }
 }
 
-/// The first probe of a p = 1 search is at (1 + this·tol) times the single SDP's optimum.
+/// With the dual bound but no coordinates of the single SDP's optimum (posed in the design's
+/// coordinates), the first probe of a p = 1 search is at (1 + this·tol) times its optimum.
 const FIRST_CANDIDATE_OFFSET: f64 = 4.0;
 
 /// A p = 1 search probes the λ that closes its bracket at once when the ladder left it at
@@ -737,16 +738,16 @@ fn min_rate_search(
             _ => {}
         }
     };
-    // A certified λ: just above the single SDP's optimum, then geometrically upward. The
-    // single SDP asks no margin, and in the design's coordinates a probe at 1 + tol almost
-    // never certifies (Example 1), so with its dual bound as the bracket's lower end the
-    // first probe is at 1 + 4·tol. Without the bound (the solve ended `AlmostSolved`), the
-    // probe at 1 + tol is kept: not certified, it is the lower end.
-    //
+    // A certified λ: just above the single SDP's optimum, then geometrically upward (×8).
     // Posed in the single SDP's coordinates, the first probe is the one that closes the
-    // bracket at once, at base/(1 − tol): base is the dual bound, or without it (the solve
-    // ended `AlmostSolved`) the optimum itself, which a probe below then confirms.
+    // bracket at once, at base/(1 − tol): base is the dual bound, or without a usable one
+    // (the solve ended `AlmostSolved`, or its bound lies below λ⋆(1 − tol)) λ⋆ itself, which
+    // probes below then confirm. Without those coordinates (the design's), a probe at
+    // 1 + tol almost never certifies (Example 1, the single SDP asks no margin), so with the
+    // bound the first probe is at 1 + 4·tol; without it the probe at 1 + tol is kept: not
+    // certified, it is the lower end.
     let framed = prober.frame.is_some();
+    let mut closed_from_the_optimum = false;
     if let Some(star) = candidate {
         let bounded = proven >= star * (1.0 - tol);
         let mut delta = if bounded && !framed {
@@ -764,9 +765,32 @@ fn min_rate_search(
             let done = probe.verdict == Verdict::Certified;
             consider(rate, probe, &mut lo, &mut best);
             if done {
+                closed_from_the_optimum = rung == 0 && framed && !bounded;
                 break;
             }
             delta *= 8.0;
+        }
+    }
+    // p = 1 without a usable dual bound, certified at base/(1 − tol) in the single SDP's
+    // coordinates: the bracket's lower end is sought downward from base, by base itself and
+    // then 8 and 64 tolerances below, until one does not certify, instead of by bisection
+    // from the necessary bound (Example 1, γ = 0.045: one probe where the bisection took
+    // six). Below the boundary the design's coordinates prove infeasibility, where a
+    // certified point's fail numerically (15 iterations, against 11 lost and then 16).
+    if let Some(star) = candidate
+        && closed_from_the_optimum
+    {
+        let base = unbounded_base(star);
+        for below in [base, base * (1.0 - 8.0 * tol), base * (1.0 - 64.0 * tol)] {
+            if below <= lo || prober.exhausted {
+                break;
+            }
+            let probe = prober.probe_in_design_coordinates(SamplingRate(below), decay)?;
+            let certified = probe.verdict == Verdict::Certified;
+            consider(below, probe, &mut lo, &mut best);
+            if !certified {
+                break;
+            }
         }
     }
     if best.is_none() {
@@ -784,10 +808,11 @@ fn min_rate_search(
     // p = 1, when the ladder's first rungs bracket λ_min (the lower end the single SDP's
     // bound or a probe at 1 + tol, a certified point at most 16·tol above, and the next
     // solves posed in that point's coordinates): first the λ that closes the bracket at
-    // once, lo/(1 − tol). On Example 1 it certifies at every γ (the bisection's midpoints
-    // all did, ending there anyway); when it does not, it is the lower end and the
-    // bisection goes on. Where the single SDP's optimum is far below λ_min (the ramp), the
-    // bracket is wide and this is skipped.
+    // once, lo/(1 − tol). In the design's coordinates it certified at every γ of Example 1
+    // (the bisection's midpoints all did, ending there anyway); posed in the single SDP's,
+    // the first probe already is this λ, and this is skipped. When it does not certify, it
+    // is the lower end and the bisection goes on. Where the single SDP's optimum is far
+    // below λ_min (the ramp), the bracket is wide and this is skipped too.
     if candidate.is_some()
         && let Some(hi) = best.as_ref().map(|(r, _)| *r)
     {
@@ -797,31 +822,6 @@ fn min_rate_search(
         {
             let probe = prober.probe(SamplingRate(closing), decay)?;
             consider(closing, probe, &mut lo, &mut best);
-        }
-    }
-    // p = 1 without the dual bound, certified at base/(1 − tol) in the single SDP's
-    // coordinates: the bracket's lower end is sought downward from base, by base itself and
-    // then 8 and 64 tolerances below, until one does not certify, instead of by bisection
-    // from the necessary bound (Example 1, γ = 0.045: one probe where the bisection took
-    // six). Below the boundary the design's coordinates prove infeasibility, where a
-    // certified point's fail numerically (15 iterations, against 11 lost and then 16).
-    if let Some(star) = candidate
-        && framed
-        && best
-            .as_ref()
-            .is_some_and(|(r, _)| *r == closing_rate(unbounded_base(star), tol))
-    {
-        let base = unbounded_base(star);
-        for below in [base, base * (1.0 - 8.0 * tol), base * (1.0 - 64.0 * tol)] {
-            if below <= lo || prober.exhausted {
-                break;
-            }
-            let probe = prober.probe_in_design_coordinates(SamplingRate(below), decay)?;
-            let certified = probe.verdict == Verdict::Certified;
-            consider(below, probe, &mut lo, &mut best);
-            if !certified {
-                break;
-            }
         }
     }
     // The bisection while the solver gives verdicts; then a descent from the answer in
@@ -1333,6 +1333,10 @@ mod tests {
         assert_eq!(r.steps.len(), 3, "{:?}", r.steps);
         assert!(r.steps[0].certified && r.steps[0].sampling_rate == lambda_min);
         assert!(!r.steps[1].certified && r.steps[1].sampling_rate == lo);
+        assert_eq!(
+            r.steps[1].retries, 0,
+            "proven in the design's coordinates at once"
+        );
         assert!(!r.steps[2].certified && r.steps[2].sampling_rate == 0.99 * lambda_min);
         assert!(r.design.verified);
     }

@@ -224,14 +224,55 @@ pub fn second_moment_readouts(
             x[upper_index(i, j)] = x0[i] * x0[j];
         }
     }
+    if steps + 1 < 2 * BABY_STEPS {
+        return Ok(readouts_step_by_step(
+            &propagator,
+            offset.as_ref(),
+            x,
+            readouts,
+            steps,
+        ));
+    }
+    // The affine step x ↦ Ψx + c as one linear map on z = (x, 1) when there is an input.
+    let (psi, z0, width) = match &offset {
+        None => (propagator, x, dim),
+        Some(c) => {
+            let mut psi = DMatrix::zeros(dim + 1, dim + 1);
+            psi.view_mut((0, 0), (dim, dim)).copy_from(&propagator);
+            psi.view_mut((0, dim), (dim, 1)).copy_from(c);
+            psi[(dim, dim)] = 1.0;
+            let mut z = DVector::zeros(dim + 1);
+            z.rows_mut(0, dim).copy_from(&x);
+            z[dim] = 1.0;
+            (psi, z, dim + 1)
+        }
+    };
+    Ok(readouts_baby_step_giant_step(
+        &psi, &z0, width, dim, readouts, steps,
+    ))
+}
+
+/// The baby steps of [`readouts_baby_step_giant_step`] (a power of two: the giant step
+/// Ψ^B is B = 2⁶ by six squarings).
+const BABY_STEPS: usize = 64;
+
+/// ⟨r, x_k⟩ for k = 0..=steps, x_k = Ψ x_{k−1} + c: one product by Ψ per step
+/// (dim² each), for short horizons.
+fn readouts_step_by_step(
+    propagator: &DMatrix<f64>,
+    offset: Option<&DVector<f64>>,
+    mut x: DVector<f64>,
+    readouts: &[DVector<f64>],
+    steps: usize,
+) -> Vec<Vec<f64>> {
     let mut out: Vec<Vec<f64>> = readouts
         .iter()
         .map(|_| Vec::with_capacity(steps + 1))
         .collect();
     for k in 0..=steps {
         if k > 0 {
-            x = &propagator * &x;
-            if let Some(c) = &offset {
+            x = propagator * &x;
+            if let Some(c) = offset {
                 x += c;
             }
         }
@@ -239,7 +280,51 @@ pub fn second_moment_readouts(
             series.push(r.dot(&x));
         }
     }
-    Ok(out)
+    out
+}
+
+/// ⟨r, Ψ^k z₀⟩ for k = 0..=steps by baby steps and giant steps: with k = jB + i (i < B),
+/// ⟨r, Ψ^k z₀⟩ = ⟨(Ψ^B)ᵀʲ r, Ψ^i z₀⟩. B baby steps Ψ^i z₀, six squarings for Ψ^B, and
+/// per readout steps/B giant steps (Ψ^B)ᵀ u: about a fifth of the products of stepping
+/// every grid time (a 2000 × 6000 Monte-Carlo of Example 1 spent 6 % of its time in those).
+/// The readouts are those of the step-by-step recursion but for rounding (the same matrices,
+/// multiplied in another order). `r` reads the first `dim` of z's `width` coordinates.
+fn readouts_baby_step_giant_step(
+    psi: &DMatrix<f64>,
+    z0: &DVector<f64>,
+    width: usize,
+    dim: usize,
+    readouts: &[DVector<f64>],
+    steps: usize,
+) -> Vec<Vec<f64>> {
+    let mut baby = DMatrix::zeros(width, BABY_STEPS);
+    baby.set_column(0, z0);
+    for i in 1..BABY_STEPS {
+        let next = psi * baby.column(i - 1);
+        baby.set_column(i, &next);
+    }
+    let mut giant = psi.clone();
+    for _ in 0..BABY_STEPS.trailing_zeros() {
+        giant = &giant * &giant;
+    }
+    let times = steps + 1;
+    readouts
+        .iter()
+        .map(|r| {
+            let mut u = DVector::zeros(width);
+            u.rows_mut(0, dim).copy_from(r);
+            let mut series = Vec::with_capacity(times);
+            while series.len() < times {
+                let block = baby.tr_mul(&u);
+                let take = BABY_STEPS.min(times - series.len());
+                series.extend(block.iter().take(take));
+                if series.len() < times {
+                    u = giant.tr_mul(&u);
+                }
+            }
+            series
+        })
+        .collect()
 }
 
 /// The exact cost of measurement noise under Poisson sampling (docs/math.md §11).
@@ -399,6 +484,83 @@ pub fn exact_second_moments(
 mod tests {
     use super::*;
     use crate::linalg::kron;
+
+    /// A stable flow with a general jump and a constant input, the second moment read at
+    /// every grid time: the baby-step/giant-step readouts agree with e^{𝓛 t_k} applied
+    /// directly (Van Loan's block for the input) to 1e-12, over a horizon of thousands of
+    /// steps, and with the step-by-step recursion of a short horizon.
+    #[test]
+    fn readouts_by_giant_steps_agree_with_the_exponential_at_every_time() {
+        let d = 4;
+        let flow = DMatrix::from_fn(d, d, |i, j| {
+            ((i * 5 + j * 3) % 7) as f64 * 0.3 - 0.9 + if i == j { -1.5 } else { 0.0 }
+        });
+        let jump = DMatrix::from_fn(d, d, |i, j| {
+            if i == j {
+                0.4
+            } else {
+                0.1 * (i as f64 - j as f64)
+            }
+        });
+        let rate = SamplingRate(2.5);
+        let x0 = DVector::from_fn(d, |i, _| 1.0 - 0.4 * i as f64);
+        let dim = triangle_len(d);
+        let input = DVector::from_fn(dim, |i, _| 0.05 * (i % 3) as f64);
+        let readouts = [
+            quadratic_readout(&DMatrix::identity(d, d)),
+            quadratic_readout(&DMatrix::from_fn(1, d, |_, j| j as f64 - 1.0)),
+        ];
+        let (step, steps) = (0.01, 3000);
+        let got = second_moment_readouts(
+            &flow,
+            &jump,
+            rate,
+            &x0,
+            Some(&input),
+            &readouts,
+            step,
+            steps,
+        )
+        .expect("readouts");
+        let op = second_moment_generator(&flow, &jump, rate);
+        let mut x = DVector::zeros(dim + 1);
+        for j in 0..d {
+            for i in 0..=j {
+                x[upper_index(i, j)] = x0[i] * x0[j];
+            }
+        }
+        x[dim] = 1.0;
+        for k in [0, 1, 63, 64, 65, 1000, 2047, 3000] {
+            let mut big = DMatrix::zeros(dim + 1, dim + 1);
+            big.view_mut((0, 0), (dim, dim))
+                .copy_from(&(&op * (k as f64 * step)));
+            big.view_mut((0, dim), (dim, 1))
+                .copy_from(&(&input * (k as f64 * step)));
+            let at = expm(&big).expect("expm") * &x;
+            for (series, r) in got.iter().zip(&readouts) {
+                let want = r.dot(&at.rows(0, dim));
+                assert!(
+                    (series[k] - want).abs() <= 1e-12 * want.abs().max(1e-3),
+                    "k = {k}: {} against {want}",
+                    series[k]
+                );
+            }
+        }
+        // 127 grid times step by step, 128 by giant steps: the same numbers but for rounding.
+        let stepped =
+            second_moment_readouts(&flow, &jump, rate, &x0, Some(&input), &readouts, step, 126)
+                .expect("readouts");
+        let giant =
+            second_moment_readouts(&flow, &jump, rate, &x0, Some(&input), &readouts, step, 127)
+                .expect("readouts");
+        for (a, b) in giant.iter().zip(&stepped) {
+            assert_eq!((a.len(), b.len()), (128, 127));
+            for (k, (u, v)) in a.iter().zip(b).enumerate() {
+                assert!((u - v).abs() <= 1e-13 * v.abs(), "k = {k}: {u} against {v}");
+            }
+        }
+        assert_eq!(got[0].len(), steps + 1);
+    }
 
     /// 𝓛 on vech against the full Kronecker form I ⊗ M + M ⊗ I + λ (N ⊗ N − I) (column-major
     /// vec) applied to a symmetric matrix.

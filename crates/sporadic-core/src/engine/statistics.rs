@@ -63,44 +63,67 @@ fn from_total_order_key(key: i64) -> f64 {
 /// `keys`, by selection instead of sorting: O(n) each, and the same numbers as [`quantile`]
 /// of the sorted data, bit for bit (the order statistics of a total order are unique, and
 /// the keys map back to the very values). Reorders `keys`.
+///
+/// Each quantile needs two neighbouring order statistics, lo and hi = lo + 1: one is selected
+/// and the other is the least key right of it or the greatest left of it, whichever scan is
+/// shorter (at 5 % of 2000 paths the greatest of the 100 keys left of hi, where the least
+/// right of lo scanned 1900). (Floyd and Rivest's SELECT, about n comparisons against two
+/// to three n, ran these quantiles 2.5× slower than `select_nth_unstable`: its branches
+/// mispredict on random data, where the standard library partitions without branches.)
 fn quantiles_by_selection<const K: usize>(keys: &mut [i64], qs: [f64; K]) -> [f64; K] {
     let n = keys.len();
     let mut out = [f64::NAN; K];
     if n == 0 {
         return out;
     }
-    // Everything left of `start` is ≤ everything from `start` on (selection keeps that).
+    // Every key left of `start` is ≤ every key from `start` on, and the previous quantile's
+    // lo and hi (the last two left of `start`) are in place.
     let mut start = 0;
     for (o, q) in out.iter_mut().zip(qs) {
         let pos = q * (n - 1) as f64;
         let lo = pos.floor() as usize;
         let hi = (lo + 1).min(n - 1);
-        let at_lo = if lo >= start {
-            let (_, x, _) = keys[start..].select_nth_unstable(lo - start);
-            *x
-        } else {
-            keys[lo]
-        };
-        start = start.max(lo);
-        // The next order statistic is the least of what lies right of lo.
-        let at_hi = if hi == lo {
-            at_lo
-        } else {
-            let (k, x) = keys[lo + 1..]
-                .iter()
-                .copied()
-                .enumerate()
-                .min_by_key(|&(_, x)| x)
-                .unwrap_or((0, at_lo));
-            // Bring it to lo + 1 so the order holds for the next quantile.
-            keys.swap(lo + 1, lo + 1 + k);
-            start = start.max(lo + 1);
-            x
-        };
-        let (at_lo, at_hi) = (from_total_order_key(at_lo), from_total_order_key(at_hi));
+        if hi >= start {
+            if lo < start {
+                // lo is the previous quantile's hi: hi is the least key from `start` on.
+                bring_least_to(keys, start);
+            } else if hi == lo {
+                select(keys, start, lo);
+            } else if n - 1 - lo <= hi - start {
+                select(keys, start, lo);
+                bring_least_to(keys, lo + 1);
+            } else {
+                select(keys, start, hi);
+                bring_greatest_to(keys, start, lo);
+            }
+            start = hi + 1;
+        }
+        let (at_lo, at_hi) = (
+            from_total_order_key(keys[lo]),
+            from_total_order_key(keys[hi]),
+        );
         *o = at_lo + (pos - lo as f64) * (at_hi - at_lo);
     }
     out
+}
+
+/// Swaps the least of `keys[at..]` to `at`.
+fn bring_least_to(keys: &mut [i64], at: usize) {
+    if let Some((k, _)) = keys[at..].iter().enumerate().min_by_key(|&(_, x)| *x) {
+        keys.swap(at, at + k);
+    }
+}
+
+/// Swaps the greatest of `keys[from..=at]` to `at`.
+fn bring_greatest_to(keys: &mut [i64], from: usize, at: usize) {
+    if let Some((k, _)) = keys[from..=at].iter().enumerate().max_by_key(|&(_, x)| *x) {
+        keys.swap(at, from + k);
+    }
+}
+
+/// Puts the k-th least key of `keys[from..]` at k, those ≤ it left and those ≥ it right.
+fn select(keys: &mut [i64], from: usize, k: usize) {
+    keys[from..].select_nth_unstable(k - from);
 }
 
 impl PathStatistics {
@@ -577,8 +600,15 @@ mod tests {
     fn quantiles_by_selection_equal_those_of_the_sorted_data_bit_for_bit() {
         let qs = [0.0, 0.05, 0.05, 0.5, 0.95, 1.0];
         for seed in 0..300 {
-            for n in [1, 2, 3, 7, 20, 21, 64, 199] {
+            for n in [1, 2, 3, 7, 20, 21, 64, 199, 602, 2000, 2001] {
                 let mut sorted = data(seed, n);
+                // Also already sorted, reversed and constant data (a pivot's worst cases).
+                match seed {
+                    0 => sorted.sort_by(f64::total_cmp),
+                    1 => sorted.sort_by(|a, b| b.total_cmp(a)),
+                    2 => sorted.fill(0.25),
+                    _ => {}
+                }
                 let shuffled = sorted.clone();
                 sorted.sort_by(f64::total_cmp);
                 let mut keys: Vec<i64> = shuffled.iter().map(|&v| total_order_key(v)).collect();

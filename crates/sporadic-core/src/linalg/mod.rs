@@ -26,15 +26,13 @@ fn ensure_finite(a: &DMatrix<f64>, what: &str) -> Result<()> {
 /// ([`schur::RealSchur`]). Fails instead of looping on non-finite input.
 pub fn eigenvalues(a: &DMatrix<f64>) -> Result<Vec<(f64, f64)>> {
     ensure_finite(a, "eigenvalues")?;
-    schur::RealSchur::new(a)
-        .map(|s| s.eigenvalues)
-        .map_err(|e| {
-            numerical(format!(
-                "the QR iteration did not converge on a {n}×{n} matrix ({} eigenvalues left)",
-                e.remaining,
-                n = a.nrows()
-            ))
-        })
+    schur::RealSchur::eigenvalues_of(a).map_err(|e| {
+        numerical(format!(
+            "the QR iteration did not converge on a {n}×{n} matrix ({} eigenvalues left)",
+            e.remaining,
+            n = a.nrows()
+        ))
+    })
 }
 
 /// One eigenvalue of the exact matrix as the computed ones stand for it: the mean of a

@@ -180,7 +180,8 @@ fn householder(alpha: f64, x: &mut [f64]) -> (f64, f64) {
 
 /// Reduces A to upper Hessenberg form H = Qᵀ A Q on the active block (`dgehd2`); applies Q
 /// to `z` from the right.
-fn hessenberg(a: &mut DMatrix<f64>, z: &mut DMatrix<f64>, ilo: usize, ihi: usize) {
+/// Without `vectors`, z is left as it is (eigenvalues only).
+fn hessenberg(a: &mut DMatrix<f64>, z: &mut DMatrix<f64>, ilo: usize, ihi: usize, vectors: bool) {
     let n = a.nrows();
     let mut v = vec![0.0; n];
     for k in ilo..ihi.saturating_sub(1) {
@@ -224,7 +225,9 @@ fn hessenberg(a: &mut DMatrix<f64>, z: &mut DMatrix<f64>, ilo: usize, ihi: usize
             }
         };
         right(a, ihi + 1);
-        right(z, n);
+        if vectors {
+            right(z, n);
+        }
     }
 }
 
@@ -381,6 +384,7 @@ fn hessenberg_qr(
     ihi: usize,
     wr: &mut [f64],
     wi: &mut [f64],
+    vectors: bool,
 ) -> Result<(), NoConvergence> {
     let n = h.nrows();
     for j in ilo..ihi.saturating_sub(1) {
@@ -395,7 +399,10 @@ fn hessenberg_qr(
     let itmax = ITERATIONS_PER_EIGENVALUE * nh.max(10);
     let hnorm = h.norm();
     let mut kdefl = 0usize;
-    let (i1, i2) = (0usize, n - 1);
+    // The rows and columns a sweep updates: all of them for the Schur form T (and Z), the
+    // active block only for eigenvalues (`dlahqr` without WANTT): the block's own entries,
+    // and so the eigenvalues, are the same to the bit either way.
+    let (mut i1, mut i2) = (0usize, n - 1);
     let mut i = ihi as isize;
     while i >= ilo as isize {
         let iu = i as usize;
@@ -440,6 +447,9 @@ fn hessenberg_qr(
             if l + 1 >= iu {
                 converged = true;
                 break;
+            }
+            if !vectors {
+                (i1, i2) = (l, iu);
             }
             kdefl += 1;
             // Shifts: exceptional every 10 iterations without deflation, else Francis'.
@@ -554,7 +564,7 @@ fn hessenberg_qr(
                         h[(j, k + 1)] -= sum * t2;
                         h[(j, k + 2)] -= sum * t3;
                     }
-                    for j in 0..n {
+                    for j in (0..n).filter(|_| vectors) {
                         let sum = z[(j, k)] + v2 * z[(j, k + 1)] + v3 * z[(j, k + 2)];
                         z[(j, k)] -= sum * t1;
                         z[(j, k + 1)] -= sum * t2;
@@ -571,7 +581,7 @@ fn hessenberg_qr(
                         h[(j, k)] -= sum * t1;
                         h[(j, k + 1)] -= sum * t2;
                     }
-                    for j in 0..n {
+                    for j in (0..n).filter(|_| vectors) {
                         let sum = z[(j, k)] + v2 * z[(j, k + 1)];
                         z[(j, k)] -= sum * t1;
                         z[(j, k + 1)] -= sum * t2;
@@ -601,11 +611,13 @@ fn hessenberg_qr(
             h[(iu, iu)] = block[3];
             (wr[iu - 1], wi[iu - 1]) = eig[0];
             (wr[iu], wi[iu]) = eig[1];
-            if i2 > iu {
-                rotate_rows(h, iu - 1, iu, iu + 1..i2 + 1, cs, sn);
+            if vectors {
+                if i2 > iu {
+                    rotate_rows(h, iu - 1, iu, iu + 1..i2 + 1, cs, sn);
+                }
+                rotate_cols(h, iu - 1, iu, i1..iu - 1, cs, sn);
+                rotate_cols(z, iu - 1, iu, 0..n, cs, sn);
             }
-            rotate_cols(h, iu - 1, iu, i1..iu - 1, cs, sn);
-            rotate_cols(z, iu - 1, iu, 0..n, cs, sn);
         }
         kdefl = 0;
         i = l as isize - 1;
@@ -618,6 +630,19 @@ impl RealSchur {
     /// similarity too, so T is the Schur form of the balanced matrix D⁻¹Pᵀ A P D and Z its
     /// Schur vectors; `eigenvalues` are A's.
     pub fn new(a: &DMatrix<f64>) -> Result<Self, NoConvergence> {
+        Self::compute(a, true)
+    }
+
+    /// A's eigenvalues alone, those of [`RealSchur::new`] bit for bit: the sweeps update the
+    /// active block only and no Schur vectors (Example 1's 45 × 45 second-moment generator,
+    /// the exact rate of every certified design).
+    pub fn eigenvalues_of(a: &DMatrix<f64>) -> Result<Vec<(f64, f64)>, NoConvergence> {
+        Self::compute(a, false).map(|s| s.eigenvalues)
+    }
+
+    /// The Schur form, or with `vectors` false the eigenvalues only (T and Z then hold
+    /// intermediate values).
+    fn compute(a: &DMatrix<f64>, vectors: bool) -> Result<Self, NoConvergence> {
         let n = a.nrows();
         let mut t = a.clone();
         let mut z = DMatrix::identity(n, n);
@@ -640,14 +665,14 @@ impl RealSchur {
             t *= scale;
         }
         let (ilo, ihi) = balance(&mut t);
-        hessenberg(&mut t, &mut z, ilo, ihi);
+        hessenberg(&mut t, &mut z, ilo, ihi, vectors);
         let mut wr = vec![0.0; n];
         let mut wi = vec![0.0; n];
         for i in (0..ilo).chain(ihi + 1..n) {
             wr[i] = t[(i, i)];
         }
         if ihi > ilo {
-            hessenberg_qr(&mut t, &mut z, ilo, ihi, &mut wr, &mut wi)?;
+            hessenberg_qr(&mut t, &mut z, ilo, ihi, &mut wr, &mut wi, vectors)?;
         } else {
             wr[ilo] = t[(ilo, ilo)];
         }
@@ -702,6 +727,70 @@ mod tests {
             }
         }
         check_invariants(&a, &s.eigenvalues);
+    }
+
+    /// Eigenvalues alone are those of the full Schur form, bit for bit: dense, graded,
+    /// defective, companion, block-triangular (early deflations) and rotation matrices.
+    #[test]
+    fn eigenvalues_alone_equal_the_schur_forms_bit_for_bit() {
+        let mut x = 0x2545_F491_4F6C_DD1Du64;
+        let mut unit = move || {
+            x ^= x << 13;
+            x ^= x >> 7;
+            x ^= x << 17;
+            (x >> 11) as f64 / (1u64 << 53) as f64 - 0.5
+        };
+        let mut matrices = Vec::new();
+        for n in [1, 2, 3, 5, 9, 17, 45] {
+            matrices.push(DMatrix::from_fn(n, n, |_, _| unit()));
+            matrices.push(DMatrix::from_fn(n, n, |i, j| {
+                unit() * 10f64.powi(i as i32 - j as i32)
+            }));
+            // A Jordan chain, and a companion matrix.
+            matrices.push(DMatrix::from_fn(n, n, |i, j| {
+                if j == i + 1 {
+                    1.0
+                } else if i == j {
+                    -0.5
+                } else {
+                    0.0
+                }
+            }));
+            matrices.push(DMatrix::from_fn(n, n, |i, j| {
+                if i == 0 {
+                    -1.0 / (j + 1) as f64
+                } else if i == j + 1 {
+                    1.0
+                } else {
+                    0.0
+                }
+            }));
+            // Block upper-triangular: rotations on the diagonal, coupling above.
+            matrices.push(DMatrix::from_fn(n, n, |i, j| {
+                match (i / 2 == j / 2, i < j) {
+                    (true, _) if i != j => {
+                        if i < j {
+                            1.0 + i as f64
+                        } else {
+                            -1.0
+                        }
+                    }
+                    (true, _) => 0.1 * i as f64,
+                    (false, true) => unit(),
+                    _ => 0.0,
+                }
+            }));
+        }
+        for (k, a) in matrices.iter().enumerate() {
+            let full = schur(a).eigenvalues;
+            let alone = RealSchur::eigenvalues_of(a).expect("converges");
+            let bits = |e: &[(f64, f64)]| {
+                e.iter()
+                    .map(|(r, i)| (r.to_bits(), i.to_bits()))
+                    .collect::<Vec<_>>()
+            };
+            assert_eq!(bits(&alone), bits(&full), "matrix {k} ({0}×{0})", a.nrows());
+        }
     }
 
     #[test]

@@ -224,7 +224,8 @@ pub fn second_moment_readouts(
             x[upper_index(i, j)] = x0[i] * x0[j];
         }
     }
-    if steps + 1 < 2 * BABY_STEPS {
+    let width = dim + usize::from(offset.is_some());
+    if !giant_steps_pay(width, steps + 1, readouts.len()) {
         return Ok(readouts_step_by_step(
             &propagator,
             offset.as_ref(),
@@ -234,8 +235,8 @@ pub fn second_moment_readouts(
         ));
     }
     // The affine step x ↦ Ψx + c as one linear map on z = (x, 1) when there is an input.
-    let (psi, z0, width) = match &offset {
-        None => (propagator, x, dim),
+    let (psi, z0) = match &offset {
+        None => (propagator, x),
         Some(c) => {
             let mut psi = DMatrix::zeros(dim + 1, dim + 1);
             psi.view_mut((0, 0), (dim, dim)).copy_from(&propagator);
@@ -244,12 +245,61 @@ pub fn second_moment_readouts(
             let mut z = DVector::zeros(dim + 1);
             z.rows_mut(0, dim).copy_from(&x);
             z[dim] = 1.0;
-            (psi, z, dim + 1)
+            (psi, z)
         }
     };
+    let mut giant = psi.clone();
+    for _ in 0..BABY_STEPS.trailing_zeros() {
+        giant = &giant * &giant;
+    }
+    if giant.iter().any(|v| !v.is_finite()) {
+        // Ψ^B itself overflows (a loop that grows by more than e^700 in B steps): step by
+        // step, the readouts stay finite as long as the moments do.
+        let (propagator, offset) = match offset {
+            None => (psi, None),
+            Some(_) => (
+                psi.view((0, 0), (dim, dim)).into_owned(),
+                Some(psi.view((0, dim), (dim, 1)).column(0).into_owned()),
+            ),
+        };
+        let x = z0.rows(0, dim).into_owned();
+        return Ok(readouts_step_by_step(
+            &propagator,
+            offset.as_ref(),
+            x,
+            readouts,
+            steps,
+        ));
+    }
     Ok(readouts_baby_step_giant_step(
-        &psi, &z0, width, dim, readouts, steps,
+        &psi, &giant, &z0, dim, readouts, steps,
     ))
+}
+
+/// Whether baby and giant steps cost fewer operations than a product by Ψ at every grid time
+/// (`width` × `width`): six squarings of Ψ (6 width³), B baby steps, and per readout one
+/// giant step and B dot products every B times. For Example 1's full state (width 153) from
+/// about 1000 grid times on, for χ̃ alone (45) from about 350.
+fn giant_steps_pay(width: usize, times: usize, readouts: usize) -> bool {
+    let (w, t, r, b) = (
+        width as f64,
+        times as f64,
+        readouts as f64,
+        BABY_STEPS as f64,
+    );
+    let giant = 6.0 * w * w * w + b * w * w + r * (t / b).ceil() * (w * w + b * w);
+    let stepped = t * (w * w + r * w);
+    times >= 2 * BABY_STEPS && giant < stepped
+}
+
+/// x · 2^e, exact unless the result over- or underflows (in steps that cannot overflow 2^e).
+fn times_power_of_two(mut x: f64, mut e: i32) -> f64 {
+    while e != 0 && x != 0.0 && x.is_finite() {
+        let step = e.clamp(-1000, 1000);
+        x *= 2f64.powi(step);
+        e -= step;
+    }
+    x
 }
 
 /// The baby steps of [`readouts_baby_step_giant_step`] (a power of two: the giant step
@@ -284,28 +334,28 @@ fn readouts_step_by_step(
 }
 
 /// ⟨r, Ψ^k z₀⟩ for k = 0..=steps by baby steps and giant steps: with k = jB + i (i < B),
-/// ⟨r, Ψ^k z₀⟩ = ⟨(Ψ^B)ᵀʲ r, Ψ^i z₀⟩. B baby steps Ψ^i z₀, six squarings for Ψ^B, and
-/// per readout steps/B giant steps (Ψ^B)ᵀ u: about a fifth of the products of stepping
-/// every grid time (a 2000 × 6000 Monte-Carlo of Example 1 spent 6 % of its time in those).
-/// The readouts are those of the step-by-step recursion but for rounding (the same matrices,
-/// multiplied in another order). `r` reads the first `dim` of z's `width` coordinates.
+/// ⟨r, Ψ^k z₀⟩ = ⟨(Ψ^B)ᵀʲ r, Ψ^i z₀⟩, given `giant` = Ψ^B. B baby steps Ψ^i z₀ and per
+/// readout steps/B giant steps (Ψ^B)ᵀ u: at long horizons about a fifth of the products of
+/// stepping every grid time (a 2000 × 6000 Monte-Carlo of Example 1 spent 6 % of its time in
+/// those). The readouts are those of the step-by-step recursion but for rounding (the same
+/// matrices, multiplied in another order). u is kept scaled to a largest entry in [1/2, 1)
+/// by powers of two (exact), its exponent applied to the dot products: u alone may leave the
+/// range of doubles (a growing loop, a small initial state) before the readouts do. `r`
+/// reads the first `dim` of z's coordinates.
 fn readouts_baby_step_giant_step(
     psi: &DMatrix<f64>,
+    giant: &DMatrix<f64>,
     z0: &DVector<f64>,
-    width: usize,
     dim: usize,
     readouts: &[DVector<f64>],
     steps: usize,
 ) -> Vec<Vec<f64>> {
+    let width = z0.len();
     let mut baby = DMatrix::zeros(width, BABY_STEPS);
     baby.set_column(0, z0);
     for i in 1..BABY_STEPS {
         let next = psi * baby.column(i - 1);
         baby.set_column(i, &next);
-    }
-    let mut giant = psi.clone();
-    for _ in 0..BABY_STEPS.trailing_zeros() {
-        giant = &giant * &giant;
     }
     let times = steps + 1;
     readouts
@@ -313,13 +363,26 @@ fn readouts_baby_step_giant_step(
         .map(|r| {
             let mut u = DVector::zeros(width);
             u.rows_mut(0, dim).copy_from(r);
+            let mut exponent = 0i32;
             let mut series = Vec::with_capacity(times);
             while series.len() < times {
                 let block = baby.tr_mul(&u);
                 let take = BABY_STEPS.min(times - series.len());
-                series.extend(block.iter().take(take));
+                series.extend(
+                    block
+                        .iter()
+                        .take(take)
+                        .map(|&v| times_power_of_two(v, exponent)),
+                );
                 if series.len() < times {
                     u = giant.tr_mul(&u);
+                    let largest = u.amax();
+                    if largest.is_finite() && largest > 0.0 {
+                        // largest = f·2^e with f in [1/2, 1), from its bits (no libm).
+                        let e = ((largest.to_bits() >> 52) & 0x7ff) as i32 - 1022;
+                        u.iter_mut().for_each(|v| *v = times_power_of_two(*v, -e));
+                        exponent = exponent.saturating_add(e);
+                    }
                 }
             }
             series
@@ -485,16 +548,56 @@ mod tests {
     use super::*;
     use crate::linalg::kron;
 
-    /// A stable flow with a general jump and a constant input, the second moment read at
-    /// every grid time: the baby-step/giant-step readouts agree with e^{𝓛 t_k} applied
-    /// directly (Van Loan's block for the input) to 1e-12, over a horizon of thousands of
-    /// steps, and with the step-by-step recursion of a short horizon.
+    /// vech(x₀x₀ᵀ), with a trailing 1 when `augmented`.
+    fn vech_outer(x0: &DVector<f64>, augmented: bool) -> DVector<f64> {
+        let d = x0.len();
+        let dim = triangle_len(d);
+        let mut x = DVector::zeros(dim + usize::from(augmented));
+        for j in 0..d {
+            for i in 0..=j {
+                x[upper_index(i, j)] = x0[i] * x0[j];
+            }
+        }
+        if augmented {
+            x[dim] = 1.0;
+        }
+        x
+    }
+
+    /// ⟨r, vech X(t_k)⟩ from e^{t_k 𝓛} itself (Van Loan's block for an input).
+    #[allow(clippy::too_many_arguments)]
+    fn readout_by_the_exponential(
+        op: &DMatrix<f64>,
+        input: Option<&DVector<f64>>,
+        x0: &DVector<f64>,
+        r: &DVector<f64>,
+        t: f64,
+    ) -> f64 {
+        let dim = op.nrows();
+        let x = vech_outer(x0, true);
+        let mut big = DMatrix::zeros(dim + 1, dim + 1);
+        big.view_mut((0, 0), (dim, dim)).copy_from(&(op * t));
+        if let Some(b) = input {
+            big.view_mut((0, dim), (dim, 1)).copy_from(&(b * t));
+        }
+        let at = expm(&big).expect("expm") * &x;
+        r.dot(&at.rows(0, dim))
+    }
+
+    /// Grid times at the edges of the baby-step blocks and far into the horizon.
+    const CHECKED_TIMES: [usize; 16] = [
+        0, 1, 63, 64, 65, 127, 128, 129, 191, 192, 300, 500, 1000, 2047, 2999, 3000,
+    ];
+
+    /// The second moment read at every grid time by baby and giant steps agrees with
+    /// e^{𝓛 t_k} applied directly at the edges of the giant steps' blocks and thousands of
+    /// steps in: a fast-decaying flow with a constant input (its transient gone after a
+    /// few hundred steps, the input's response then), a slowly decaying one without input
+    /// (the initial state's part read at every checked time), and up to 127 grid times the
+    /// step-by-step recursion.
     #[test]
     fn readouts_by_giant_steps_agree_with_the_exponential_at_every_time() {
         let d = 4;
-        let flow = DMatrix::from_fn(d, d, |i, j| {
-            ((i * 5 + j * 3) % 7) as f64 * 0.3 - 0.9 + if i == j { -1.5 } else { 0.0 }
-        });
         let jump = DMatrix::from_fn(d, d, |i, j| {
             if i == j {
                 0.4
@@ -505,61 +608,116 @@ mod tests {
         let rate = SamplingRate(2.5);
         let x0 = DVector::from_fn(d, |i, _| 1.0 - 0.4 * i as f64);
         let dim = triangle_len(d);
-        let input = DVector::from_fn(dim, |i, _| 0.05 * (i % 3) as f64);
         let readouts = [
             quadratic_readout(&DMatrix::identity(d, d)),
             quadratic_readout(&DMatrix::from_fn(1, d, |_, j| j as f64 - 1.0)),
         ];
         let (step, steps) = (0.01, 3000);
-        let got = second_moment_readouts(
-            &flow,
-            &jump,
-            rate,
-            &x0,
-            Some(&input),
-            &readouts,
-            step,
-            steps,
-        )
-        .expect("readouts");
+        let fast = DMatrix::from_fn(d, d, |i, j| {
+            ((i * 5 + j * 3) % 7) as f64 * 0.3 - 0.9 + if i == j { -1.5 } else { 0.0 }
+        });
+        let input = DVector::from_fn(dim, |i, _| 0.05 * (i % 3) as f64);
+        // A slow flow: 𝓛's abscissa about −0.1, the initial state's part e^{−0.1 t} ≥ 0.05
+        // at t = 30.
+        let slow = DMatrix::from_fn(d, d, |i, j| {
+            if i == j {
+                1.2 - 0.1 * i as f64
+            } else if j == i + 1 {
+                0.3
+            } else {
+                0.0
+            }
+        });
+        for (flow, input) in [(&fast, Some(&input)), (&slow, None)] {
+            assert!(giant_steps_pay(dim + 1, steps + 1, readouts.len()));
+            let got = second_moment_readouts(flow, &jump, rate, &x0, input, &readouts, step, steps)
+                .expect("readouts");
+            let op = second_moment_generator(flow, &jump, rate);
+            for k in CHECKED_TIMES {
+                for (series, r) in got.iter().zip(&readouts) {
+                    let want = readout_by_the_exponential(&op, input, &x0, r, k as f64 * step);
+                    assert!(
+                        (series[k] - want).abs() <= 1e-12 * want.abs().max(1e-3),
+                        "k = {k}: {} against {want}",
+                        series[k]
+                    );
+                }
+            }
+            assert!(got.iter().all(|s| s.len() == steps + 1));
+            // 127 grid times step by step, 128 by giant steps: the same numbers but for
+            // rounding.
+            let stepped =
+                second_moment_readouts(flow, &jump, rate, &x0, input, &readouts, step, 126)
+                    .expect("readouts");
+            let giant = second_moment_readouts(flow, &jump, rate, &x0, input, &readouts, step, 127)
+                .expect("readouts");
+            for (a, b) in giant.iter().zip(&stepped) {
+                assert_eq!((a.len(), b.len()), (128, 127));
+                for (k, (u, v)) in a.iter().zip(b).enumerate() {
+                    assert!((u - v).abs() <= 1e-13 * v.abs(), "k = {k}: {u} against {v}");
+                }
+            }
+        }
+    }
+
+    /// A growing loop from a small initial state: the readouts leave the range of doubles
+    /// where the step-by-step recursion's do (within a grid time), not earlier, because the
+    /// giant steps' vector is kept scaled; before that they agree with it.
+    #[test]
+    fn readouts_by_giant_steps_overflow_where_the_moments_do() {
+        let d = 3;
+        let flow = DMatrix::from_fn(d, d, |i, j| {
+            if i == j {
+                40.0 - 3.0 * i as f64
+            } else if j == i + 1 {
+                1.0
+            } else {
+                0.0
+            }
+        });
+        let jump = DMatrix::identity(d, d) * 0.5;
+        let rate = SamplingRate(1.0);
+        let x0 = DVector::from_element(d, 1e-3);
+        let readouts = [quadratic_readout(&DMatrix::identity(d, d))];
+        let (step, steps) = (0.01, 1200);
+        let got = second_moment_readouts(&flow, &jump, rate, &x0, None, &readouts, step, steps)
+            .expect("readouts");
         let op = second_moment_generator(&flow, &jump, rate);
-        let mut x = DVector::zeros(dim + 1);
-        for j in 0..d {
-            for i in 0..=j {
-                x[upper_index(i, j)] = x0[i] * x0[j];
-            }
-        }
-        x[dim] = 1.0;
-        for k in [0, 1, 63, 64, 65, 1000, 2047, 3000] {
-            let mut big = DMatrix::zeros(dim + 1, dim + 1);
-            big.view_mut((0, 0), (dim, dim))
-                .copy_from(&(&op * (k as f64 * step)));
-            big.view_mut((0, dim), (dim, 1))
-                .copy_from(&(&input * (k as f64 * step)));
-            let at = expm(&big).expect("expm") * &x;
-            for (series, r) in got.iter().zip(&readouts) {
-                let want = r.dot(&at.rows(0, dim));
-                assert!(
-                    (series[k] - want).abs() <= 1e-12 * want.abs().max(1e-3),
-                    "k = {k}: {} against {want}",
-                    series[k]
-                );
-            }
-        }
-        // 127 grid times step by step, 128 by giant steps: the same numbers but for rounding.
+        let propagator = expm(&(op * step)).expect("expm");
         let stepped =
-            second_moment_readouts(&flow, &jump, rate, &x0, Some(&input), &readouts, step, 126)
-                .expect("readouts");
-        let giant =
-            second_moment_readouts(&flow, &jump, rate, &x0, Some(&input), &readouts, step, 127)
-                .expect("readouts");
-        for (a, b) in giant.iter().zip(&stepped) {
-            assert_eq!((a.len(), b.len()), (128, 127));
-            for (k, (u, v)) in a.iter().zip(b).enumerate() {
-                assert!((u - v).abs() <= 1e-13 * v.abs(), "k = {k}: {u} against {v}");
-            }
+            readouts_step_by_step(&propagator, None, vech_outer(&x0, false), &readouts, steps);
+        let first_infinite = |s: &[f64]| s.iter().position(|v| !v.is_finite());
+        let (a, b) = (first_infinite(&got[0]), first_infinite(&stepped[0]));
+        let (Some(a), Some(b)) = (a, b) else {
+            panic!("both overflow within the horizon: {a:?}, {b:?}");
+        };
+        assert!(a.abs_diff(b) <= 1 && b > 2 * BABY_STEPS, "{a} against {b}");
+        for k in 0..a.min(b) {
+            let (u, v) = (got[0][k], stepped[0][k]);
+            assert!((u - v).abs() <= 1e-11 * v.abs(), "k = {k}: {u} against {v}");
         }
-        assert_eq!(got[0].len(), steps + 1);
+    }
+
+    /// A loop that grows past e^700 within one giant step (Ψ^64 overflows) is read step by
+    /// step: the same numbers as the recursion, bit for bit.
+    #[test]
+    fn readouts_of_a_loop_whose_giant_step_overflows_are_stepped() {
+        let d = 2;
+        let flow = DMatrix::from_row_slice(d, d, &[700.0, 1.0, 0.0, 650.0]);
+        let jump = DMatrix::identity(d, d) * 0.5;
+        let rate = SamplingRate(1.0);
+        let x0 = DVector::from_element(d, 1e-150);
+        let readouts = [quadratic_readout(&DMatrix::identity(d, d))];
+        let (step, steps) = (0.01, 400);
+        let got = second_moment_readouts(&flow, &jump, rate, &x0, None, &readouts, step, steps)
+            .expect("readouts");
+        let op = second_moment_generator(&flow, &jump, rate);
+        let propagator = expm(&(op * step)).expect("expm");
+        let stepped =
+            readouts_step_by_step(&propagator, None, vech_outer(&x0, false), &readouts, steps);
+        let bits = |s: &[f64]| s.iter().map(|v| v.to_bits()).collect::<Vec<_>>();
+        assert_eq!(bits(&got[0]), bits(&stepped[0]));
+        assert!(got[0][60].is_finite() && !got[0][steps].is_finite());
     }
 
     /// 𝓛 on vech against the full Kronecker form I ⊗ M + M ⊗ I + λ (N ⊗ N − I) (column-major

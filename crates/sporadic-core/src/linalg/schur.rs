@@ -17,7 +17,8 @@ const ITERATIONS_PER_EIGENVALUE: usize = 30;
 /// An exceptional shift every this many iterations without a deflation.
 const EXCEPTIONAL_SHIFT_PERIOD: usize = 10;
 
-/// The real Schur form A = Z T Zᵀ (of the balanced matrix when asked for eigenvalues only).
+/// The real Schur form of the balanced matrix, D⁻¹Pᵀ A P D = Z T Zᵀ, and A's eigenvalues
+/// ([`RealSchur::eigenvalues_of`] computes the eigenvalues alone).
 #[derive(Clone, Debug)]
 pub struct RealSchur {
     /// Quasi-upper-triangular T: 1 × 1 blocks for real eigenvalues, standardized 2 × 2 blocks
@@ -375,8 +376,10 @@ fn standardize_2x2(
     ([a, b, c, d], [(a, rt1i), (d, rt2i)], (cs, sn))
 }
 
-/// The double-shift QR iteration on the Hessenberg block ilo..=ihi (`dlahqr` with wantt and
-/// wantz): T overwrites `h`, the transformations accumulate in `z`.
+/// The double-shift QR iteration on the Hessenberg block ilo..=ihi. With `vectors` (`dlahqr`
+/// with WANTT and WANTZ) T overwrites `h` and the transformations accumulate in `z`; without
+/// (neither), only the eigenvalues are meaningful: `h` outside the active blocks and `z` are
+/// left part-way.
 fn hessenberg_qr(
     h: &mut DMatrix<f64>,
     z: &mut DMatrix<f64>,

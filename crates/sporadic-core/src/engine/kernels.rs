@@ -5,57 +5,16 @@
 //! does not vectorize). `SPORADIC_SIMD` caps the level.
 
 use super::LANES;
-use super::propagator::{BatchRows, RowGroup, SparseRows};
+use super::propagator::SparseRows;
 
 /// The batch step out = Φ s over [`LANES`] lanes (`FMA`: fused multiply-adds).
 #[inline(always)]
-pub(crate) fn step_batch<const FMA: bool>(phi: &BatchRows, s: &[f64], out: &mut [f64]) {
-    for group in &phi.0 {
-        match group {
-            RowGroup::One { row, entries } => {
-                let o: &mut [f64; LANES] = (&mut out[row * LANES..(row + 1) * LANES])
-                    .try_into()
-                    .expect("lane block");
-                sparse_row_times::<FMA>(entries, s, o);
-            }
-            RowGroup::Two { row, entries } => {
-                let (a, b) = out[row * LANES..(row + 2) * LANES].split_at_mut(LANES);
-                pair_rows_times::<FMA>(
-                    entries,
-                    s,
-                    a.try_into().expect("lane block"),
-                    b.try_into().expect("lane block"),
-                );
-            }
-        }
-    }
-}
-
-/// Two rows with the same columns times the lanes, half the lanes at a time: each state
-/// block is loaded once for both rows, and the two rows' 16-lane accumulators (eight AVX2
-/// registers) stay in registers. Each row's sum runs in [`lanes_row_times`]'s order, with
-/// its operations, so the numbers are those of two single rows, bit for bit.
-#[inline(always)]
-fn pair_rows_times<const FMA: bool>(
-    entries: &[(usize, [f64; 2])],
-    s: &[f64],
-    y0: &mut [f64; LANES],
-    y1: &mut [f64; LANES],
-) {
-    const HALF: usize = LANES / 2;
-    for h in 0..2 {
-        let (mut a0, mut a1) = ([0.0; HALF], [0.0; HALF]);
-        for &(j, [v0, v1]) in entries {
-            let x: &[f64; HALF] = (&s[j * LANES + h * HALF..j * LANES + (h + 1) * HALF])
-                .try_into()
-                .expect("half a lane block");
-            for l in 0..HALF {
-                a0[l] = madd::<FMA>(v0, x[l], a0[l]);
-                a1[l] = madd::<FMA>(v1, x[l], a1[l]);
-            }
-        }
-        y0[h * HALF..(h + 1) * HALF].copy_from_slice(&a0);
-        y1[h * HALF..(h + 1) * HALF].copy_from_slice(&a1);
+pub(crate) fn step_batch<const FMA: bool>(phi: &SparseRows, s: &[f64], out: &mut [f64]) {
+    for (i, row) in phi.0.iter().enumerate() {
+        let o: &mut [f64; LANES] = (&mut out[i * LANES..(i + 1) * LANES])
+            .try_into()
+            .expect("lane block");
+        sparse_row_times::<FMA>(row, s, o);
     }
 }
 
@@ -295,74 +254,6 @@ mod tests {
                 a.iter().zip(&b).all(|(x, y)| x.to_bits() == y.to_bits()),
                 "seed {seed}"
             );
-        }
-    }
-}
-
-#[cfg(test)]
-mod pair_tests {
-    use super::*;
-
-    /// Values with ties, ±0, tiny and huge magnitudes (a xorshift stream).
-    fn values(seed: u64, n: usize) -> Vec<f64> {
-        let mut x = seed.wrapping_mul(0x9E37_79B9_7F4A_7C15) | 1;
-        (0..n)
-            .map(|i| {
-                x ^= x << 13;
-                x ^= x >> 7;
-                x ^= x << 17;
-                let unit = (x >> 11) as f64 / (1u64 << 53) as f64 - 0.5;
-                match i % 13 {
-                    0 => -0.0,
-                    1 => unit * 1e-300,
-                    2 => unit * 1e300,
-                    3 => 0.0,
-                    _ => unit,
-                }
-            })
-            .collect()
-    }
-
-    /// Rows of a d-column matrix where runs of consecutive rows share their columns, as Φ's
-    /// do, with a few rows of their own between them.
-    fn rows(seed: u64, d: usize) -> SparseRows {
-        let coefficients = values(seed + 7, d * d);
-        SparseRows(
-            (0..d)
-                .map(|i| {
-                    let pattern = if i % 5 == 4 { i } else { i / 2 };
-                    (0..d)
-                        .filter(|j| !(j + pattern + seed as usize).is_multiple_of(3))
-                        .map(|j| (j, coefficients[i * d + j]))
-                        .collect()
-                })
-                .collect(),
-        )
-    }
-
-    fn step<const FMA: bool>(phi: &BatchRows, s: &[f64], d: usize) -> Vec<u64> {
-        let mut out = vec![f64::NAN; d * LANES];
-        step_batch::<FMA>(phi, s, &mut out);
-        out.iter().map(|v| v.to_bits()).collect()
-    }
-
-    /// The batch step with rows fused in pairs gives the numbers of the rows one by one,
-    /// bit for bit, with and without fused multiply-adds.
-    #[test]
-    fn paired_rows_step_the_batch_as_single_rows_do_bit_for_bit() {
-        let d = 11;
-        for seed in 0..30u64 {
-            let sparse = rows(seed, d);
-            let (paired, single) = (BatchRows::of(&sparse, true), BatchRows::of(&sparse, false));
-            let pairs = paired
-                .0
-                .iter()
-                .filter(|g| matches!(g, RowGroup::Two { .. }))
-                .count();
-            assert!(pairs >= 3, "seed {seed}: {pairs} pairs");
-            let s = values(seed, d * LANES);
-            assert_eq!(step::<true>(&paired, &s, d), step::<true>(&single, &s, d));
-            assert_eq!(step::<false>(&paired, &s, d), step::<false>(&single, &s, d));
         }
     }
 }

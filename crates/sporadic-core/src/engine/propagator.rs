@@ -35,56 +35,6 @@ impl SparseRows {
     }
 }
 
-/// Φ's rows as the batch step runs them: consecutive rows with the same columns fused in
-/// pairs ([`RowGroup::Two`]), whose kernel loads each state block once for both rows
-/// (Example 1's d = 19 rows of Φ make seven pairs), the others one by one. wasm32 keeps
-/// single rows: its f64x2 kernels are written for them.
-#[derive(Clone, Debug)]
-pub(crate) struct BatchRows(pub(crate) Vec<RowGroup>);
-
-/// A row of Φ, or two consecutive rows with the same columns.
-#[derive(Clone, Debug)]
-pub(crate) enum RowGroup {
-    One {
-        row: usize,
-        entries: Vec<(usize, f64)>,
-    },
-    /// Rows `row` and `row + 1`: (column, [coefficient of each]).
-    Two {
-        row: usize,
-        entries: Vec<(usize, [f64; 2])>,
-    },
-}
-
-impl BatchRows {
-    pub(crate) fn of(rows: &SparseRows, pairs: bool) -> Self {
-        let mut groups = Vec::with_capacity(rows.0.len());
-        let mut i = 0;
-        while i < rows.0.len() {
-            let (a, b) = (&rows.0[i], rows.0.get(i + 1));
-            match b {
-                Some(b)
-                    if pairs && a.len() == b.len() && a.iter().zip(b).all(|(x, y)| x.0 == y.0) =>
-                {
-                    groups.push(RowGroup::Two {
-                        row: i,
-                        entries: a.iter().zip(b).map(|(x, y)| (x.0, [x.1, y.1])).collect(),
-                    });
-                    i += 2;
-                }
-                _ => {
-                    groups.push(RowGroup::One {
-                        row: i,
-                        entries: a.clone(),
-                    });
-                    i += 1;
-                }
-            }
-        }
-        Self(groups)
-    }
-}
-
 /// Exact propagation of one linear jump system s' = F s, s⁺ = s + E (L s + v) on a grid of
 /// step h (see the module documentation).
 #[derive(Clone, Debug)]
@@ -95,8 +45,7 @@ pub(crate) struct Propagator {
     pub(crate) sigma: f64,
     pub(crate) m: usize,
     pub(crate) terms: usize,
-    /// Φ = e^{F h}, the grid step.
-    pub(crate) phi: BatchRows,
+    pub(crate) phi: SparseRows,
     /// 1/k!
     pub(crate) inv_factorial: Vec<f64>,
     /// R[j][k] = L e^{F jσ} F^k, (p × d) row-major, j = 0..=M.
@@ -194,10 +143,7 @@ impl Propagator {
                 full.push(prev * &step);
             }
         }
-        let phi = BatchRows::of(
-            &SparseRows::of(&expm(&(&flow * h))?),
-            cfg!(not(target_arch = "wasm32")),
-        );
+        let phi = SparseRows::of(&expm(&(&flow * h))?);
         // F^k E and L F^k.
         let mut fk_e = vec![e.clone()];
         for _ in 1..terms {

@@ -660,6 +660,26 @@ mod tests {
         }
     }
 
+    /// E‖x‖² of x' = F x with jumps x ↦ x/2 at rate 1, on the grid h = 0.01 from x₀: by
+    /// [`second_moment_readouts`] and by the step-by-step recursion.
+    fn trace_readouts_both_ways(
+        flow: &DMatrix<f64>,
+        x0: &DVector<f64>,
+        steps: usize,
+    ) -> (Vec<f64>, Vec<f64>) {
+        let d = flow.nrows();
+        let jump = DMatrix::identity(d, d) * 0.5;
+        let (rate, step) = (SamplingRate(1.0), 0.01);
+        let readouts = [quadratic_readout(&DMatrix::identity(d, d))];
+        let mut got = second_moment_readouts(flow, &jump, rate, x0, None, &readouts, step, steps)
+            .expect("readouts");
+        let op = second_moment_generator(flow, &jump, rate);
+        let propagator = expm(&(op * step)).expect("expm");
+        let mut stepped =
+            readouts_step_by_step(&propagator, None, vech_outer(x0, false), &readouts, steps);
+        (got.swap_remove(0), stepped.swap_remove(0))
+    }
+
     /// A growing loop from a small initial state: the readouts leave the range of doubles
     /// where the step-by-step recursion's do (within a grid time), not earlier, because the
     /// giant steps' vector is kept scaled; before that they agree with it.
@@ -675,25 +695,15 @@ mod tests {
                 0.0
             }
         });
-        let jump = DMatrix::identity(d, d) * 0.5;
-        let rate = SamplingRate(1.0);
-        let x0 = DVector::from_element(d, 1e-3);
-        let readouts = [quadratic_readout(&DMatrix::identity(d, d))];
-        let (step, steps) = (0.01, 1200);
-        let got = second_moment_readouts(&flow, &jump, rate, &x0, None, &readouts, step, steps)
-            .expect("readouts");
-        let op = second_moment_generator(&flow, &jump, rate);
-        let propagator = expm(&(op * step)).expect("expm");
-        let stepped =
-            readouts_step_by_step(&propagator, None, vech_outer(&x0, false), &readouts, steps);
+        let (got, stepped) = trace_readouts_both_ways(&flow, &DVector::from_element(d, 1e-3), 1200);
         let first_infinite = |s: &[f64]| s.iter().position(|v| !v.is_finite());
-        let (a, b) = (first_infinite(&got[0]), first_infinite(&stepped[0]));
+        let (a, b) = (first_infinite(&got), first_infinite(&stepped));
         let (Some(a), Some(b)) = (a, b) else {
             panic!("both overflow within the horizon: {a:?}, {b:?}");
         };
         assert!(a.abs_diff(b) <= 1 && b > 2 * BABY_STEPS, "{a} against {b}");
         for k in 0..a.min(b) {
-            let (u, v) = (got[0][k], stepped[0][k]);
+            let (u, v) = (got[k], stepped[k]);
             assert!((u - v).abs() <= 1e-11 * v.abs(), "k = {k}: {u} against {v}");
         }
     }
@@ -704,20 +714,12 @@ mod tests {
     fn readouts_of_a_loop_whose_giant_step_overflows_are_stepped() {
         let d = 2;
         let flow = DMatrix::from_row_slice(d, d, &[700.0, 1.0, 0.0, 650.0]);
-        let jump = DMatrix::identity(d, d) * 0.5;
-        let rate = SamplingRate(1.0);
-        let x0 = DVector::from_element(d, 1e-150);
-        let readouts = [quadratic_readout(&DMatrix::identity(d, d))];
-        let (step, steps) = (0.01, 400);
-        let got = second_moment_readouts(&flow, &jump, rate, &x0, None, &readouts, step, steps)
-            .expect("readouts");
-        let op = second_moment_generator(&flow, &jump, rate);
-        let propagator = expm(&(op * step)).expect("expm");
-        let stepped =
-            readouts_step_by_step(&propagator, None, vech_outer(&x0, false), &readouts, steps);
+        let steps = 400;
+        let (got, stepped) =
+            trace_readouts_both_ways(&flow, &DVector::from_element(d, 1e-150), steps);
         let bits = |s: &[f64]| s.iter().map(|v| v.to_bits()).collect::<Vec<_>>();
-        assert_eq!(bits(&got[0]), bits(&stepped[0]));
-        assert!(got[0][60].is_finite() && !got[0][steps].is_finite());
+        assert_eq!(bits(&got), bits(&stepped));
+        assert!(got[60].is_finite() && !got[steps].is_finite());
     }
 
     /// 𝓛 on vech against the full Kronecker form I ⊗ M + M ⊗ I + λ (N ⊗ N − I) (column-major

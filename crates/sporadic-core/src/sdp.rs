@@ -145,6 +145,12 @@ impl AffineSymMap {
         }
     }
 
+    /// G_v as a dense symmetric matrix (column-major), None when G_v = 0.
+    pub(crate) fn dense_column(&self, v: usize) -> Option<Vec<f64>> {
+        let col = self.columns.get(v).filter(|c| !c.is_empty())?;
+        Some(dense_of_svec(self.dim, col.iter().copied()))
+    }
+
     /// G(x) as a dense symmetric matrix.
     pub fn evaluate(&self, x: &[f64]) -> DMatrix<f64> {
         let mut s = self.constant.clone();
@@ -166,6 +172,29 @@ impl AffineSymMap {
     }
 }
 
+/// The dense symmetric d × d matrix (column-major) of svec entries (row, value).
+fn dense_of_svec(d: usize, entries: impl Iterator<Item = (usize, f64)>) -> Vec<f64> {
+    let mut position = Vec::with_capacity(triangle_len(d));
+    for j in 0..d {
+        for i in 0..=j {
+            debug_assert_eq!(upper_index(i, j), position.len());
+            position.push((i, j));
+        }
+    }
+    let mut m = vec![0.0; d * d];
+    for (r, val) in entries {
+        let (i, j) = position[r];
+        let v = if i == j {
+            val
+        } else {
+            val * std::f64::consts::FRAC_1_SQRT_2
+        };
+        m[i + j * d] = v;
+        m[j + i * d] = v;
+    }
+    m
+}
+
 fn sparse(dense: &[f64]) -> Vec<(usize, f64)> {
     dense
         .iter()
@@ -175,9 +204,13 @@ fn sparse(dense: &[f64]) -> Vec<(usize, f64)> {
         .collect()
 }
 
-/// The clarabel settings this crate exposes (the rest stay at clarabel's defaults).
+/// The clarabel settings this crate exposes (the rest stay at clarabel's defaults), and
+/// whether LMI (23)'s feasibility solves may go to the dense interior-point method instead.
 #[derive(Clone, Debug, PartialEq)]
 pub(crate) struct SolverOptions {
+    /// LMI (23)'s feasibility solves of size n + p ≤ [`crate::lmi::IPM_MAX_DIMENSION`] by
+    /// `ipm.rs` (the default); off, and for every other problem, clarabel.
+    pub dense_ipm: bool,
     pub chordal_decomposition: bool,
     pub presolve: bool,
     pub iterative_refinement: bool,
@@ -220,6 +253,7 @@ impl Default for SolverOptions {
     /// the searches' last retry turns it back on, and `synth` approaches such a λ from above.
     fn default() -> Self {
         Self {
+            dense_ipm: true,
             chordal_decomposition: true,
             presolve: true,
             iterative_refinement: false,

@@ -72,12 +72,13 @@ def main():
     run(["cargo", "build", "--release", "-p", "sporadic-cli"], capture=False)
     print("criterion benches…", file=sys.stderr)
     run(["cargo", "bench", "-p", "sporadic-core", "--bench", "synthesis", "--",
-         "lmi_solve"], capture=False)
+         "lmi_solve|lmi_probe"], capture=False)
     run(["cargo", "bench", "-p", "sporadic-core", "--bench", "simulation", "--",
          "engine_threads_1"], capture=False)
     rows = {}
     rows["lmi_ex1"] = criterion("lmi_solve")
     rows["lmi_two"] = criterion("slow/lmi_solve_two_output")
+    rows["lmi_probe"] = criterion("lmi_probe")
     engine = criterion("monte_carlo/engine_threads_1")
     print("CLI whole processes…", file=sys.stderr)
     ex1 = "assets/presets/example1.json"
@@ -156,6 +157,9 @@ def main():
         f"{ms(cvx['one_solve_solver_s'])}) "
         f"| {cvx['one_solve_s'] / rows['lmi_ex1']:.1f}× (solver: "
         f"{cvx['one_solve_solver_s'] / rows['lmi_ex1']:.1f}×) |",
+        f"| the same LMI as a search's probe (dense interior-point method, `ipm.rs`), criterion "
+        f"| {ms(rows['lmi_probe'])} | clarabel, the row above, {ms(rows['lmi_ex1'])} "
+        f"| {rows['lmi_ex1'] / rows['lmi_probe']:.1f}× |",
         f"| one LMI (23) solve, `two-output` (n = 18, p = 2), criterion | {ms(rows['lmi_two'])} "
         f"| CVXPY + Clarabel {ms(cvx_two['one_solve_s'])} (its solver time "
         f"{ms(cvx_two['one_solve_solver_s'])}; its 'auto' KKT rule, all cores) "
@@ -190,7 +194,7 @@ def main():
         "",
         "Commands (what the script runs):",
         "",
-        "    cargo bench -p sporadic-core --bench synthesis -- lmi_solve",
+        "    cargo bench -p sporadic-core --bench synthesis -- 'lmi_solve|lmi_probe'",
         "    cargo bench -p sporadic-core --bench simulation -- engine_threads_1",
         "    sporadic-cli curve assets/presets/example1.json --decay-from 0.02 --decay-to 0.12 "
         "--points 25 --threads 1",

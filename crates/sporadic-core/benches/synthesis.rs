@@ -2,7 +2,9 @@
 //!
 //!     cargo bench -p sporadic-core --bench synthesis
 //!
-//! `lmi_solve` is one SDP of LMI (23) (clarabel + the eigenvalue check of its point);
+//! `lmi_solve` is one SDP of LMI (23) (clarabel + the eigenvalue check of its point), as
+//! `synth` solves it; `lmi_probe` the same LMI as a search's probe (the dense interior-point
+//! method of `ipm.rs`, stopped at its first certifying iterate);
 //! `slow/lmi_solve_two_output` the same for the `two-output` preset (n = 18, p = 2);
 //! `synthesize` adds assembling the LMI and the exact verification; `max_decay` is γ_max at
 //! λ = 2; `curve_25` is the 25-point λ(γ) curve for γ in [0.02, 0.12] on 1 and 2 threads.
@@ -31,6 +33,15 @@ fn benches(c: &mut Criterion) {
             black_box(
                 lmi.solve(SamplingRate(2.0), DecayRate(0.1), margin)
                     .expect("solve"),
+            )
+        })
+    });
+    // The same LMI as a search's probe: the dense interior-point method of `ipm.rs`.
+    c.bench_function("lmi_probe", |b| {
+        b.iter(|| {
+            black_box(
+                lmi.probe(SamplingRate(2.0), DecayRate(0.1), margin)
+                    .expect("probe"),
             )
         })
     });

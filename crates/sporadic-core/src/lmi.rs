@@ -5,9 +5,12 @@ use nalgebra::DMatrix;
 use serde::{Deserialize, Serialize};
 
 use crate::error::{CoreError, Result};
+use crate::ipm::{IpmBlock, IpmProblem, IpmStatus};
 use crate::linalg::{symmetric_eigenvalues, triangle_len, upper_index};
 use crate::rates::{DecayRate, SamplingRate};
-use crate::sdp::{AffineSymMap, SdpProblem, SolverOptions, SolverReport};
+use crate::sdp::{
+    AffineSymMap, SdpProblem, SolverOptions, SolverReport, SolverStatus, Termination,
+};
 
 /// The symmetric matrix whose upper triangle (column by column) is `x[offset..]`.
 fn sym_from_vars(x: &[f64], offset: usize, n: usize) -> DMatrix<f64> {
@@ -258,8 +261,31 @@ pub struct LmiAttempt {
 /// (clarabel's `AlmostSolved`) returns λ_min(P) = 1 − O(1e-5).
 pub const P_MIN_ACCEPTED: f64 = 0.5;
 
+/// Name of the dense interior-point method (`ipm.rs`) in solver reports.
+pub const IPM_NAME: &str = "sporadic-ipm";
+
+/// The largest n + p whose feasibility solves go to `ipm.rs` rather than clarabel.
+pub const IPM_MAX_DIMENSION: usize = 12;
+
+/// A placeholder report for a point checked inside a solve (replaced by the solve's own).
+fn unsolved_ipm_report() -> SolverReport {
+    SolverReport {
+        solver: IPM_NAME.to_string(),
+        solver_version: env!("CARGO_PKG_VERSION").to_string(),
+        status: SolverStatus::Unsolved,
+        iterations: 0,
+        primal_residual: None,
+        dual_residual: None,
+        objective: None,
+        dual_objective: f64::NAN,
+        solve_time: 0.0,
+        linear_solver: None,
+        termination: Termination::Converged,
+    }
+}
+
 /// How the homogeneous LMI is made well posed; shown with every result.
-pub const NORMALIZATION: &str = "P1 ⪰ I, P2 ⪰ I (fixes the scale of the homogeneous LMI); LMI(23) ⪯ −ε·I (strictness margin ε); no objective (feasibility: clarabel stops at its first iterate with residuals below 1e-6 and κ/τ ≤ 1 when that point certifies, else it converges to its 1e-8 tolerances); searches pose it in the coordinates of their last certified point (P' ⪰ I there) and check every point in the design's";
+pub const NORMALIZATION: &str = "P1 ⪰ I, P2 ⪰ I (fixes the scale of the homogeneous LMI); LMI(23) ⪯ −ε·I (strictness margin ε); no objective (feasibility: clarabel stops at its first iterate with residuals below 1e-6 and κ/τ ≤ 1 when that point certifies, else it converges to its 1e-8 tolerances); for n + p ≤ 12 the searches' probes instead maximize t subject to −LMI(23) ⪰ t·I, P ⪰ t·I, (P2)₁₁ = 1 by a dense interior-point method stopped at its first iterate whose scaled point certifies; searches pose it in the coordinates of their last certified point (P' ⪰ I there) and check every point in the design's";
 
 /// LMI (23) for one design, assembled once: its γ- and λ-dependent parts are kept apart, so
 /// every solve in a bisection or a curve only recombines evaluated columns.
@@ -428,8 +454,24 @@ impl ObserverLmi {
         (decay.get() + 2.0 * self.extended_abscissa).max(0.0)
     }
 
-    /// Feasibility SDP at (λ, γ) with margin ε, and the eigenvalue check of its point.
+    /// Feasibility SDP at (λ, γ) with margin ε by clarabel, and the eigenvalue check of its
+    /// point: the design `synth` shows. Its point is the first certifying iterate of the
+    /// feasibility SDP, which on Example 1 is far better conditioned than the dense method's
+    /// (cond P 6.5e5 against 1.9e7, W −241 against −3089 at (2, 0.1)), and the exact-rate
+    /// optimizer and the renewal roots start from it.
     pub fn solve(&self, rate: SamplingRate, decay: DecayRate, margin: f64) -> Result<LmiAttempt> {
+        let options = SolverOptions {
+            dense_ipm: false,
+            ..SolverOptions::default()
+        };
+        self.solve_with(rate, decay, margin, &options)
+    }
+
+    /// A search's probe at (λ, γ): for n + p ≤ [`IPM_MAX_DIMENSION`] by the dense
+    /// interior-point method (`ipm.rs`, about twice as fast on Example 1), else
+    /// [`Self::solve`]. Only the verdict and, at a search's answer, the point are used; the
+    /// point is checked like any other.
+    pub fn probe(&self, rate: SamplingRate, decay: DecayRate, margin: f64) -> Result<LmiAttempt> {
         self.solve_with(rate, decay, margin, &SolverOptions::default())
     }
 
@@ -441,6 +483,9 @@ impl ObserverLmi {
         margin: f64,
         options: &SolverOptions,
     ) -> Result<LmiAttempt> {
+        if options.dense_ipm && self.dimension() <= IPM_MAX_DIMENSION {
+            return self.solve_by_ipm(rate, decay, margin);
+        }
         // Stopped at the first feasible iterate when that point certifies (sdp.rs): the
         // certificate is the check, not the solver's convergence.
         self.feasibility_problem(rate, decay, margin)
@@ -449,6 +494,163 @@ impl ObserverLmi {
                 let certified = attempt.certified;
                 Ok((attempt, certified))
             })
+    }
+
+    /// LMI (23) at (λ, γ) as the homogeneous max-margin SDP of `ipm.rs`: maximize t subject
+    /// to −LMI(x) − t I ⪰ 0, P1 − t I ⪰ 0, P2 − t I ⪰ 0, with (P2)₁₁ = 1 fixing the scale
+    /// (P2 ≻ 0, so every solution scales to one). Strictly feasible for every (λ, γ), and t
+    /// is bounded (t ≤ (P2)₁₁ = 1); t > 0 exactly when LMI (23) is strictly feasible, and
+    /// then x·max(1, ε)/t has P ⪰ I and LMI ⪯ −ε I: the clarabel formulation's feasible set.
+    /// P1 is not bounded (a solve run to convergence may drift to a huge P1, whose check then
+    /// fails), but a probe only needs the first certifying iterate or the optimum's sign.
+    /// (Normalized by 1 ≤ tr P ≤ 2 instead, the optimum below λ_min is −10⁻⁹ rather than
+    /// −10⁻⁵…−10⁻², and Example 1's curve took 299 solves instead of 85.) The variables y
+    /// are x without (P2)₁₁, then t.
+    fn margin_problem(&self, rate: SamplingRate, decay: DecayRate) -> IpmProblem {
+        let nv = self.layout.len();
+        let fixed = self.layout.p2();
+        let t_var = nv - 1;
+        let y_of = |v: usize| if v < fixed { v } else { v - 1 };
+        let neg_lmi = AffineSymMap::combination(&[
+            (-1.0, &self.base),
+            (-decay.get(), &self.gamma_part),
+            (-rate.get(), &self.lambda_part),
+        ]);
+        // Slack S(x) − t I = C − Σ y_i F_i: C = S_fixed, F_v = −S_v, F_t = I.
+        let block = |map: &AffineSymMap| {
+            let d = map.dim();
+            let mut constant = vec![0.0; d * d];
+            let mut columns = Vec::new();
+            for v in 0..nv {
+                let Some(col) = map.dense_column(v) else {
+                    continue;
+                };
+                if v == fixed {
+                    constant = col;
+                } else {
+                    columns.push((y_of(v), col.into_iter().map(|c| -c).collect()));
+                }
+            }
+            let mut eye = vec![0.0; d * d];
+            for i in 0..d {
+                eye[i + i * d] = 1.0;
+            }
+            columns.push((t_var, eye));
+            IpmBlock {
+                dim: d,
+                constant,
+                columns,
+            }
+        };
+        let mut objective = vec![0.0; nv];
+        objective[t_var] = 1.0;
+        IpmProblem {
+            objective,
+            blocks: vec![
+                block(&neg_lmi),
+                block(&self.p1_minus_identity),
+                block(&self.p2_minus_identity),
+            ],
+            stop_at_negative_optimum: true,
+        }
+    }
+
+    /// The posed unknowns x of an iterate y of [`Self::margin_problem`], scaled by
+    /// max(1, ε)/t when t > 0 (P ⪰ I, LMI ⪯ −ε I if the iterate is feasible).
+    fn point_of_margin_iterate(&self, y: &[f64], margin: f64) -> Vec<f64> {
+        let nv = self.layout.len();
+        let fixed = self.layout.p2();
+        let t = y[nv - 1];
+        let scale = if t > 0.0 { margin.max(1.0) / t } else { 1.0 };
+        (0..nv)
+            .map(|v| match v.cmp(&fixed) {
+                std::cmp::Ordering::Less => y[v] * scale,
+                std::cmp::Ordering::Equal => scale,
+                std::cmp::Ordering::Greater => y[v - 1] * scale,
+            })
+            .collect()
+    }
+
+    /// A probe by the dense interior-point method of `ipm.rs` on [`Self::margin_problem`]:
+    /// stopped at the first iterate with t > 0 whose scaled point certifies; otherwise its
+    /// last point, checked. Statuses as clarabel's: `CallbackTerminated` for the early stop,
+    /// `Solved` for convergence (t* ≈ 0 near λ_min), `PrimalInfeasible` for a negative
+    /// optimum (both objectives below 0 with residuals ≤ 10⁻⁶: no strictly feasible point),
+    /// `MaxIterations` and `NumericalError` for no answer (the searches then retry with
+    /// clarabel).
+    fn solve_by_ipm(
+        &self,
+        rate: SamplingRate,
+        decay: DecayRate,
+        margin: f64,
+    ) -> Result<LmiAttempt> {
+        let start = web_time::Instant::now();
+        let problem = self.margin_problem(rate, decay);
+        let t_var = self.layout.len() - 1;
+        let mut accepted: Option<LmiAttempt> = None;
+        let outcome = problem.solve(|y| {
+            // t > 0 (NaN is not): only then is the scaled point a candidate.
+            if y[t_var].partial_cmp(&0.0) != Some(std::cmp::Ordering::Greater) {
+                return Ok(false);
+            }
+            let x = self.point_of_margin_iterate(y, margin);
+            if x.iter().any(|v| !v.is_finite()) {
+                return Ok(false);
+            }
+            let attempt = self.check_point(
+                self.unknowns_of(&x),
+                unsolved_ipm_report(),
+                rate,
+                decay,
+                margin,
+            )?;
+            let certified = attempt.certified;
+            if certified {
+                accepted = Some(attempt);
+            }
+            Ok(certified)
+        })?;
+        let status = match outcome.status {
+            IpmStatus::Stopped => SolverStatus::CallbackTerminated,
+            IpmStatus::Converged => SolverStatus::Solved,
+            IpmStatus::NegativeOptimum => SolverStatus::PrimalInfeasible,
+            IpmStatus::MaxIterations => SolverStatus::MaxIterations,
+            IpmStatus::NumericalError => SolverStatus::NumericalError,
+        };
+        let report = SolverReport {
+            solver: IPM_NAME.to_string(),
+            solver_version: env!("CARGO_PKG_VERSION").to_string(),
+            status,
+            iterations: outcome.iterations,
+            primal_residual: Some(outcome.primal_residual).filter(|v| v.is_finite()),
+            dual_residual: Some(outcome.dual_residual).filter(|v| v.is_finite()),
+            objective: Some(outcome.dual_objective).filter(|v| v.is_finite()),
+            dual_objective: outcome.primal_objective,
+            solve_time: start.elapsed().as_secs_f64(),
+            linear_solver: None,
+            termination: if outcome.status == IpmStatus::Stopped {
+                Termination::Feasible
+            } else {
+                Termination::Converged
+            },
+        };
+        if let Some(attempt) = accepted {
+            return Ok(LmiAttempt {
+                solver: report,
+                ..attempt
+            });
+        }
+        let x = self.point_of_margin_iterate(&outcome.y, margin);
+        if !report.claims_solution() || x.iter().any(|v| !v.is_finite()) {
+            return Ok(LmiAttempt {
+                certified: false,
+                unknowns: None,
+                observer: None,
+                certificate: None,
+                solver: report,
+            });
+        }
+        self.check_point(self.unknowns_of(&x), report, rate, decay, margin)
     }
 
     /// The feasibility SDP at (λ, γ) with margin ε: −LMI(γ, λ) − ε I ⪰ 0, P1 − I ⪰ 0,
@@ -721,6 +923,52 @@ mod tests {
         );
     }
 
+    /// The dense method's probes and clarabel agree wherever the verdict is clear (γ = 0.1:
+    /// necessary bound 1.70, λ_min ≈ 1.91), and below the necessary bound the probe proves
+    /// infeasibility; a certified probe is a point checked in the design's coordinates.
+    #[test]
+    fn example1_probes_and_clarabel_agree_away_from_the_boundary() {
+        let (lmi, margin) = lmi_of(include_str!("../../../assets/presets/example1.json"));
+        let decay = DecayRate(0.1);
+        for (rate, feasible) in [
+            (1.2, false),
+            (1.6, false),
+            (1.8, false),
+            (2.0, true),
+            (3.0, true),
+            (8.0, true),
+        ] {
+            let probe = lmi
+                .probe(SamplingRate(rate), decay, margin)
+                .expect("probes");
+            let solve = lmi
+                .solve(SamplingRate(rate), decay, margin)
+                .expect("solves");
+            assert_eq!(probe.solver.solver, IPM_NAME);
+            assert_eq!(solve.solver.solver, crate::sdp::SOLVER_NAME);
+            assert_eq!(
+                probe.certified, feasible,
+                "λ = {rate}: {:?}",
+                probe.solver.status
+            );
+            assert_eq!(
+                solve.certified, feasible,
+                "λ = {rate}: {:?}",
+                solve.solver.status
+            );
+            if feasible {
+                let c = probe.certificate.expect("a certificate");
+                assert!(c.certifies(margin), "{c:?}");
+            } else if rate < lmi.necessary_sampling_rate(decay) {
+                assert_eq!(
+                    probe.solver.status,
+                    SolverStatus::PrimalInfeasible,
+                    "λ = {rate}"
+                );
+            }
+        }
+    }
+
     /// The single SDP's optimum has P1 ⪰ 0 singular, or slightly indefinite at reduced
     /// accuracy: its coordinates exist all the same (shifted to λ_min = 1e-9·λ_max), and in
     /// them Example 1 certifies just above the dual bound, where its own coordinates do not.
@@ -786,6 +1034,7 @@ mod tests {
         let solve = |kkt_solver| {
             let options = SolverOptions {
                 kkt_solver,
+                dense_ipm: false,
                 ..Default::default()
             };
             lmi.solve_with(rate, decay, margin, &options)

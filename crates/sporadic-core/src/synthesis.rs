@@ -125,8 +125,11 @@ struct SynthesisAttempt {
     iterations: u64,
 }
 
-/// What `synth` does at (λ, γ): one solve in the design's coordinates, and when that neither
-/// certifies nor proves infeasibility at full accuracy, [`approach_from_above`]. The searches
+/// What `synth` does at (λ, γ): for n + p ≤ [`crate::lmi::IPM_MAX_DIMENSION`] a probe by
+/// the dense interior-point method, which ends it when it proves infeasibility; then one
+/// clarabel solve in the design's coordinates, whose point is the design when it certifies
+/// (else the probe's, when that certified); when neither certifies nor proves infeasibility,
+/// [`approach_from_above`]. The searches
 /// end with this very computation 1 % below their answer, so `synth` there never certifies
 /// what the search did not. `cancel` only stops it (a search's cancel reaches its last check).
 fn synthesis_attempt(
@@ -136,19 +139,46 @@ fn synthesis_attempt(
     margin: f64,
     cancel: &CancelToken,
 ) -> Result<SynthesisAttempt> {
+    let infeasible = |a: &LmiAttempt| a.solver.status == crate::sdp::SolverStatus::PrimalInfeasible;
+    // A probe first where it is the dense interior-point method: its negative optimum proves
+    // there is nothing to certify (the searches' last check, 1 % below their answer, is such
+    // a λ), and clarabel's point, better conditioned, is the design shown otherwise.
+    let probe = if lmi.dimension() <= crate::lmi::IPM_MAX_DIMENSION {
+        let probe = lmi.probe(rate, decay, margin)?;
+        if infeasible(&probe) {
+            let iterations = u64::from(probe.solver.iterations.max(1));
+            return Ok(SynthesisAttempt {
+                attempt: probe,
+                solves: 1,
+                iterations,
+            });
+        }
+        Some(probe)
+    } else {
+        None
+    };
+    let probed = u64::from(probe.as_ref().map_or(0, |p| p.solver.iterations.max(1)));
+    let probes = usize::from(probe.is_some());
     let first = lmi.solve(rate, decay, margin)?;
-    let iterations = u64::from(first.solver.iterations.max(1));
-    if first.certified || first.solver.status == crate::sdp::SolverStatus::PrimalInfeasible {
+    let iterations = probed + u64::from(first.solver.iterations.max(1));
+    if first.certified || infeasible(&first) {
         return Ok(SynthesisAttempt {
             attempt: first,
-            solves: 1,
+            solves: probes + 1,
+            iterations,
+        });
+    }
+    if let Some(probe) = probe.filter(|p| p.certified) {
+        return Ok(SynthesisAttempt {
+            attempt: probe,
+            solves: probes + 1,
             iterations,
         });
     }
     let approach = approach_from_above(lmi, rate, decay, margin, cancel)?;
     Ok(SynthesisAttempt {
         attempt: approach.attempt.unwrap_or(first),
-        solves: 1 + approach.solves,
+        solves: probes + 1 + approach.solves,
         iterations: iterations + approach.iterations,
     })
 }
@@ -457,6 +487,7 @@ impl<'a> Prober<'a> {
         if probe.verdict == Verdict::Unknown && self.retry_formulation() {
             retries += 1;
             let options = crate::sdp::SolverOptions {
+                dense_ipm: false,
                 equilibrate: false,
                 iterative_refinement: true,
                 max_iter: 400,

@@ -170,6 +170,73 @@ fn example1_synthesis_gives_the_same_q_w_on_every_target() {
     assert!(dq <= 1e-8 && dw <= 1e-8, "Q differs by {dq:e}, W by {dw:e}");
 }
 
+/// A search's probe of Example 1 at (λ, γ) = (2, 0.1) in the design's coordinates, and its
+/// min-rate search at γ = 0.1, computed natively; regenerate with SPORADIC_UPDATE_GOLDEN=1
+/// as above.
+const GOLDEN_PROBES: &str = include_str!("fixtures/example1_probes.json");
+
+/// The dense interior-point method (`ipm.rs`) uses + − × ÷ √ only, in a fixed order: its
+/// point is the same, bit for bit, on every target. A search poses its later probes in a
+/// certified point's coordinates, T1 𝔄 T1⁻¹ formed by nalgebra's products, which natively
+/// run matrixmultiply's FMA kernels: λ_min comes out the same, and the design at it (a
+/// probe's point, cond P ≈ 4e12) to 10⁻⁵ (measured: 8.5e-7).
+#[test]
+fn example1_probes_give_the_same_answers_on_every_target() {
+    use sporadic_core::scenario::Scenario;
+    use sporadic_core::{DecayRate, SamplingRate};
+    let (_, model) = Scenario::from_json(EXAMPLE1).expect("preset");
+    let design = sporadic_core::design::design(&model).expect("design");
+    let lmi = sporadic_core::lmi::ObserverLmi::new(&design);
+    let probe = lmi
+        .probe(SamplingRate(2.0), DecayRate(0.1), model.margin)
+        .expect("probes");
+    assert!(probe.certified);
+    assert_eq!(probe.solver.solver, sporadic_core::lmi::IPM_NAME);
+    let (q, w) = probe.observer.expect("an observer");
+    let (q, w) = (q.as_slice().to_vec(), w.as_slice().to_vec());
+    let r = sporadic_core::synthesis::min_rate(
+        &design,
+        DecayRate(0.1),
+        model.margin,
+        &sporadic_core::CancelToken::new(),
+    )
+    .expect("runs");
+    assert!(r.design.feasible && r.design.verified);
+    let lambda = r.sampling_rate_min.expect("certified");
+    let flat = |rows: &Option<Vec<Vec<f64>>>| -> Vec<f64> {
+        rows.as_ref()
+            .expect("matrix")
+            .iter()
+            .flatten()
+            .copied()
+            .collect()
+    };
+    let (mq, mw) = (flat(&r.design.q), flat(&r.design.w));
+    log(format!(
+        "example 1 probe at (2, 0.1): {} iterations, W = {:e}; min-rate at γ = 0.1: λ_min = {lambda}, {} steps",
+        probe.solver.iterations,
+        w[0],
+        r.steps.len()
+    ));
+    let fresh = serde_json::json!({
+        "probe_Q": q, "probe_W": w, "lambda_min": [lambda], "min_rate_Q": mq, "min_rate_W": mw
+    });
+    let Some(get) = golden(GOLDEN_PROBES, "example1_probes.json", fresh) else {
+        return;
+    };
+    assert_eq!(q, get("probe_Q"), "the probe's Q, bit for bit");
+    assert_eq!(w, get("probe_W"), "the probe's W, bit for bit");
+    assert_eq!(lambda, get("lambda_min")[0], "the same λ_min");
+    let (dq, dw) = (
+        relative_difference(&mq, &get("min_rate_Q")),
+        relative_difference(&mw, &get("min_rate_W")),
+    );
+    log(format!(
+        "min-rate design vs the native golden values: Q {dq:.2e}, W {dw:.2e}"
+    ));
+    assert!(dq <= 1e-5 && dw <= 1e-5, "Q differs by {dq:e}, W by {dw:e}");
+}
+
 use common::EXAMPLE1_PUBLISHED;
 /// Sample times and states of a short Monte-Carlo of Example 1, computed natively;
 /// regenerate with SPORADIC_UPDATE_GOLDEN=1 as above.

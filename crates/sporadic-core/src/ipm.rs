@@ -13,9 +13,9 @@
 //! G_{k,i} = L_k⁻¹ F_{k,i} R_k (X_k = R_k R_kᵀ, Z_k = L_k L_kᵀ), so it is symmetric positive
 //! definite by construction. It is used for n + p ≤ `lmi::IPM_MAX_DIMENSION` (blocks of at
 //! most 12 × 12, at most 90 variables): dense linear algebra in plain loops in a fixed order
-//! (no FMA, no SIMD dispatch), so a solve gives the same bits on every target. Step lengths
-//! come from the least eigenvalue of R⁻¹ ΔX R⁻ᵀ (tridiagonal reduction and Sturm bisection),
-//! each step shortened while a Cholesky factor of the new X or Z fails.
+//! (no FMA, no SIMD dispatch), so a solve gives the same bits on every target. Each step is
+//! 0.98 of the longest that keeps X (or Z) in the cone, at most 1; the longest comes from the
+//! least eigenvalue of R⁻¹ ΔX R⁻ᵀ (tridiagonal reduction and Sturm bisection).
 //!
 //! Measured on Example 1's LMI (23) (n + p = 9, 47 variables): 9 iterations at (λ, γ) =
 //! (2, 0.1) in the design's coordinates, 7–11 posed in a certified point's, about 0.15 ms an

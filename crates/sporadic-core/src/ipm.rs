@@ -123,15 +123,29 @@ fn lower_inverse(l: &[f64], d: usize) -> Vec<f64> {
     inv
 }
 
-/// A B.
-fn mul(a: &[f64], b: &[f64], d: usize) -> Vec<f64> {
+/// Which factor of a product is lower triangular: its zeros are skipped, never added.
+#[derive(Clone, Copy, PartialEq)]
+enum Lower {
+    Neither,
+    Left,
+    Right,
+}
+
+/// A B (d × d, column-major), column by column as axpys over the columns of A, skipping the
+/// zero entries of B and, by `lower`, the structural zeros of a triangular factor.
+fn product(a: &[f64], b: &[f64], d: usize, lower: Lower) -> Vec<f64> {
     let mut c = vec![0.0; d * d];
     for j in 0..d {
         let cj = &mut c[j * d..(j + 1) * d];
-        for k in 0..d {
+        let first_k = if lower == Lower::Right { j } else { 0 };
+        for k in first_k..d {
             let bkj = b[k + j * d];
             if bkj != 0.0 {
-                for (ci, ai) in cj.iter_mut().zip(&a[k * d..(k + 1) * d]) {
+                let first_row = if lower == Lower::Left { k } else { 0 };
+                for (ci, ai) in cj[first_row..]
+                    .iter_mut()
+                    .zip(&a[k * d + first_row..(k + 1) * d])
+                {
                     *ci += ai * bkj;
                 }
             }
@@ -140,21 +154,19 @@ fn mul(a: &[f64], b: &[f64], d: usize) -> Vec<f64> {
     c
 }
 
+/// A B.
+fn mul(a: &[f64], b: &[f64], d: usize) -> Vec<f64> {
+    product(a, b, d, Lower::Neither)
+}
+
 /// L B for a lower triangular L.
 fn lower_mul(l: &[f64], b: &[f64], d: usize) -> Vec<f64> {
-    let mut c = vec![0.0; d * d];
-    for j in 0..d {
-        let cj = &mut c[j * d..(j + 1) * d];
-        for k in 0..d {
-            let bkj = b[k + j * d];
-            if bkj != 0.0 {
-                for (ci, ai) in cj[k..].iter_mut().zip(&l[k * d + k..(k + 1) * d]) {
-                    *ci += ai * bkj;
-                }
-            }
-        }
-    }
-    c
+    product(l, b, d, Lower::Left)
+}
+
+/// F R for a lower triangular R.
+fn mul_lower(f: &[f64], r: &[f64], d: usize) -> Vec<f64> {
+    product(f, r, d, Lower::Right)
 }
 
 /// Aᵀ B.
@@ -367,6 +379,15 @@ fn cholesky_solve(l: &[f64], m: usize, r: &mut [f64]) {
 
 // ---- the method ------------------------------------------------------------------------
 
+/// A step: the directions and the primal and dual step lengths.
+struct Step {
+    dx: Vec<Vec<f64>>,
+    dy: Vec<f64>,
+    dz: Vec<Vec<f64>>,
+    ap: f64,
+    ad: f64,
+}
+
 /// The per-block factors of one iterate.
 struct Factors {
     /// R for X = R Rᵀ.
@@ -459,7 +480,7 @@ impl IpmProblem {
             }
         };
         for iteration in 1..=MAX_ITERATIONS {
-            let Some(factors) = self.factor(&x, &z) else {
+            let Some(Step { dx, dy, dz, ap, ad }) = self.step(&x, &z, &y, n_total) else {
                 return Ok(outcome(
                     &y,
                     IpmStatus::NumericalError,
@@ -468,80 +489,6 @@ impl IpmProblem {
                     &z,
                 ));
             };
-            let Some(schur) = self.schur_factor(&factors) else {
-                return Ok(outcome(
-                    &y,
-                    IpmStatus::NumericalError,
-                    iteration - 1,
-                    &x,
-                    &z,
-                ));
-            };
-            let (_, rd) = self.residuals(&x, &z, &y);
-            let mu = x.iter().zip(&z).map(|(a, b)| dot(a, b)).sum::<f64>() / n_total as f64;
-            // Predictor (σ = 0), then the corrector with Mehrotra's σ and second-order term.
-            let Some(pred) = self.direction(&x, &rd, &factors, &schur, 0.0, None) else {
-                return Ok(outcome(
-                    &y,
-                    IpmStatus::NumericalError,
-                    iteration - 1,
-                    &x,
-                    &z,
-                ));
-            };
-            let Some((ap, ad)) = self.step_lengths(&factors, &pred.0, &pred.2) else {
-                return Ok(outcome(
-                    &y,
-                    IpmStatus::NumericalError,
-                    iteration - 1,
-                    &x,
-                    &z,
-                ));
-            };
-            let (ap, ad) = (ap.min(1.0), ad.min(1.0));
-            let mu_aff = x
-                .iter()
-                .zip(&z)
-                .zip(pred.0.iter().zip(&pred.2))
-                .map(|((xk, zk), (dx, dz))| {
-                    xk.iter()
-                        .zip(dx)
-                        .zip(zk.iter().zip(dz))
-                        .map(|((xv, dxv), (zv, dzv))| (xv + ap * dxv) * (zv + ad * dzv))
-                        .sum::<f64>()
-                })
-                .sum::<f64>()
-                / n_total as f64;
-            // Cubed by multiplication: `powi` is not correctly rounded, and its last bit differs
-            // between native and wasm32 (ARCHITECTURE.md, "Determinism across targets").
-            let ratio = (mu_aff / mu).clamp(0.0, 1.0);
-            let sigma = ratio * ratio * ratio;
-            let Some((dx, dy, dz)) = self.direction(
-                &x,
-                &rd,
-                &factors,
-                &schur,
-                sigma * mu,
-                Some((&pred.0, &pred.2)),
-            ) else {
-                return Ok(outcome(
-                    &y,
-                    IpmStatus::NumericalError,
-                    iteration - 1,
-                    &x,
-                    &z,
-                ));
-            };
-            let Some((ap, ad)) = self.step_lengths(&factors, &dx, &dz) else {
-                return Ok(outcome(
-                    &y,
-                    IpmStatus::NumericalError,
-                    iteration - 1,
-                    &x,
-                    &z,
-                ));
-            };
-            let (ap, ad) = ((0.98 * ap).min(1.0), (0.98 * ad).min(1.0));
             for (xk, d) in x.iter_mut().zip(&dx) {
                 xk.iter_mut().zip(d).for_each(|(a, b)| *a += ap * b);
             }
@@ -579,6 +526,52 @@ impl IpmProblem {
             &x,
             &z,
         ))
+    }
+
+    /// One predictor–corrector step from (X, y, Z): the predictor (σ = 0), Mehrotra's
+    /// σ = (μ_aff/μ)³, the corrector with the second-order term, and 0.98 of the longest
+    /// steps in the cone (at most 1). None when a factor or a direction fails.
+    fn step(&self, x: &[Vec<f64>], z: &[Vec<f64>], y: &[f64], n_total: usize) -> Option<Step> {
+        let factors = self.factor(x, z)?;
+        let schur = self.schur_factor(&factors)?;
+        let (_, rd) = self.residuals(x, z, y);
+        let mu = x.iter().zip(z).map(|(a, b)| dot(a, b)).sum::<f64>() / n_total as f64;
+        let pred = self.direction(x, &rd, &factors, &schur, 0.0, None)?;
+        let (ap, ad) = self.step_lengths(&factors, &pred.0, &pred.2)?;
+        let (ap, ad) = (ap.min(1.0), ad.min(1.0));
+        let mu_aff = x
+            .iter()
+            .zip(z)
+            .zip(pred.0.iter().zip(&pred.2))
+            .map(|((xk, zk), (dx, dz))| {
+                xk.iter()
+                    .zip(dx)
+                    .zip(zk.iter().zip(dz))
+                    .map(|((xv, dxv), (zv, dzv))| (xv + ap * dxv) * (zv + ad * dzv))
+                    .sum::<f64>()
+            })
+            .sum::<f64>()
+            / n_total as f64;
+        // Cubed by multiplication: `powi` is not correctly rounded, and its last bit differs
+        // between native and wasm32 (ARCHITECTURE.md, "Determinism across targets").
+        let ratio = (mu_aff / mu).clamp(0.0, 1.0);
+        let sigma = ratio * ratio * ratio;
+        let (dx, dy, dz) = self.direction(
+            x,
+            &rd,
+            &factors,
+            &schur,
+            sigma * mu,
+            Some((&pred.0, &pred.2)),
+        )?;
+        let (ap, ad) = self.step_lengths(&factors, &dx, &dz)?;
+        Some(Step {
+            dx,
+            dy,
+            dz,
+            ap: (0.98 * ap).min(1.0),
+            ad: (0.98 * ad).min(1.0),
+        })
     }
 
     fn primal_objective(&self, x: &[Vec<f64>]) -> f64 {
@@ -735,23 +728,6 @@ impl IpmProblem {
         }
         Some((ap, ad))
     }
-}
-
-/// F R for a lower triangular R.
-fn mul_lower(f: &[f64], r: &[f64], d: usize) -> Vec<f64> {
-    let mut c = vec![0.0; d * d];
-    for j in 0..d {
-        let cj = &mut c[j * d..(j + 1) * d];
-        for k in j..d {
-            let rkj = r[k + j * d];
-            if rkj != 0.0 {
-                for (ci, fi) in cj.iter_mut().zip(&f[k * d..(k + 1) * d]) {
-                    *ci += fi * rkj;
-                }
-            }
-        }
-    }
-    c
 }
 
 #[cfg(test)]

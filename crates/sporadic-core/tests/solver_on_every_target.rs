@@ -109,6 +109,16 @@ fn relative_difference(a: &[f64], b: &[f64]) -> f64 {
         / scale
 }
 
+/// A report's matrix (rows) flattened row by row.
+fn flat(rows: &Option<Vec<Vec<f64>>>) -> Vec<f64> {
+    rows.as_ref()
+        .expect("matrix")
+        .iter()
+        .flatten()
+        .copied()
+        .collect()
+}
+
 /// A verified synthesis of a preset at (λ, γ), with its Q and W flattened row by row.
 fn verified_synthesis(
     text: &str,
@@ -130,14 +140,6 @@ fn verified_synthesis(
     )
     .expect("runs");
     assert!(r.feasible && r.verified);
-    let flat = |rows: &Option<Vec<Vec<f64>>>| -> Vec<f64> {
-        rows.as_ref()
-            .expect("matrix")
-            .iter()
-            .flatten()
-            .copied()
-            .collect()
-    };
     let (q, w) = (flat(&r.q), flat(&r.w));
     (r, q, w)
 }
@@ -203,14 +205,6 @@ fn example1_probes_give_the_same_answers_on_every_target() {
     .expect("runs");
     assert!(r.design.feasible && r.design.verified);
     let lambda = r.sampling_rate_min.expect("certified");
-    let flat = |rows: &Option<Vec<Vec<f64>>>| -> Vec<f64> {
-        rows.as_ref()
-            .expect("matrix")
-            .iter()
-            .flatten()
-            .copied()
-            .collect()
-    };
     let (mq, mw) = (flat(&r.design.q), flat(&r.design.w));
     log(format!(
         "example 1 probe at (2, 0.1): {} iterations, W = {:e}; min-rate at γ = 0.1: λ_min = {lambda}, {} steps",

@@ -235,7 +235,29 @@ fn readouts(cl: &ClosedLoop) -> Readouts {
 }
 
 fn rows_of_vec(m: &DMatrix<f64>, s: &DVector<f64>) -> Vec<f64> {
-    (m * s).iter().copied().collect()
+    rows_times(m, |j| s[j])
+}
+
+/// M s for a state given by its components, computed as nalgebra's matrix × vector product
+/// does (y = M[:, 0] s₀, then y = M[:, j] s_j + y for j = 1, 2, …: the same bits) but into
+/// the one vector kept, without its two allocations per product (a displayed path records
+/// five of these at every grid time).
+fn rows_times(m: &DMatrix<f64>, s: impl Fn(usize) -> f64) -> Vec<f64> {
+    let rows = m.nrows();
+    let mut y = vec![0.0; rows];
+    for (j, column) in m.as_slice().chunks_exact(rows.max(1)).enumerate() {
+        let sj = s(j);
+        if j == 0 {
+            y.iter_mut()
+                .zip(column)
+                .for_each(|(yi, &mij)| *yi = mij * sj);
+        } else {
+            y.iter_mut()
+                .zip(column)
+                .for_each(|(yi, &mij)| *yi += mij * sj);
+        }
+    }
+    y
 }
 
 /// One lane's jump at a sample: (delay τ into the step, Δ).
@@ -415,18 +437,18 @@ impl<'r, 'a> BatchRun<'r, 'a> {
 
     /// The displayed paths' full records at the current grid time.
     fn record_displayed(&mut self) {
-        let (d, out) = (self.prop.d, self.out);
+        let out = self.out;
         for (dp, &l) in self.displayed.iter_mut().zip(&self.displayed_here) {
-            let col = DVector::from_fn(d, |i, _| self.s[i * LANES + l]);
-            let y_p = rows_of_vec(&out.y_p, &col);
-            let y_w = rows_of_vec(&out.y_w, &col);
+            let state = |i: usize| self.s[i * LANES + l];
+            let y_p = rows_times(&out.y_p, state);
+            let y_w = rows_times(&out.y_w, state);
             dp.e_p
                 .push(y_p.iter().zip(&y_w).map(|(a, b)| a - b).collect());
-            dp.e_p_hat.push(rows_of_vec(&out.estimate, &col));
+            dp.e_p_hat.push(rows_times(&out.estimate, state));
             dp.y_p.push(y_p);
             dp.y_w.push(y_w);
-            dp.u.push(rows_of_vec(&out.u, &col));
-            dp.x_p.push(rows_of_vec(&out.x_p, &col));
+            dp.u.push(rows_times(&out.u, state));
+            dp.x_p.push(rows_times(&out.x_p, state));
         }
     }
 

@@ -307,15 +307,34 @@ pub struct ObserverLmi {
     frame: Option<(DMatrix<f64>, DMatrix<f64>)>,
     /// max Re eig 𝔄.
     pub extended_abscissa: f64,
+    /// The eigenvalues of 𝔄 as (Re μ, how many eigenvalues have it), one entry per cluster
+    /// of computed eigenvalues (`linalg::eigenvalue_clusters`, whose means are accurate
+    /// where single eigenvalues of a Jordan block are not); empty if they failed.
+    modes: Vec<(f64, usize)>,
 }
 
 impl ObserverLmi {
     pub fn new(design: &crate::design::Design) -> Self {
-        Self::of_matrices(
-            design.extended.clone(),
-            design.h2.clone(),
-            design.extended_abscissa,
-        )
+        let modes = crate::linalg::eigenvalue_clusters(&design.extended)
+            .map(|clusters| {
+                clusters
+                    .iter()
+                    .map(|c| {
+                        // A complex cluster stands for a conjugate pair.
+                        let pair = if c.im > 0.0 { 2 } else { 1 };
+                        (c.re, pair * c.multiplicity)
+                    })
+                    .collect()
+            })
+            .unwrap_or_default();
+        Self {
+            modes,
+            ..Self::of_matrices(
+                design.extended.clone(),
+                design.h2.clone(),
+                design.extended_abscissa,
+            )
+        }
     }
 
     /// LMI (23) for (𝔄, H2) = (`extended`, `h2`).
@@ -355,6 +374,7 @@ impl ObserverLmi {
             p2_minus_identity,
             frame: None,
             extended_abscissa,
+            modes: Vec::new(),
         }
     }
 
@@ -374,6 +394,7 @@ impl ObserverLmi {
             extended: self.extended.clone(),
             h2: self.h2.clone(),
             frame: Some((t1, t2)),
+            modes: self.modes.clone(),
             ..posed
         })
     }
@@ -447,6 +468,24 @@ impl ObserverLmi {
     /// ([`solve_weight`] of n + p).
     pub fn solve_weight(&self) -> f64 {
         solve_weight(self.dimension())
+    }
+
+    /// A lower bound on the λ at which LMI (23) is feasible, from all the modes of 𝔄
+    /// (docs/math.md §7): with t_i = γ + 2 Re μ_i over the eigenvalues μ_i of 𝔄,
+    /// λ > max(max t_i, (1/p) Σ_{t_i > 0} t_i). For p = 1 it is the infimum itself: LMI (23)
+    /// is feasible for every larger λ when the unstable modes are observable. Less 10⁻⁹ of
+    /// itself for the rounding of the eigenvalues' means; at least the necessary bound.
+    pub fn mode_bound(&self, decay: DecayRate) -> f64 {
+        let g = decay.get();
+        let sum: f64 = self
+            .modes
+            .iter()
+            .map(|&(re, count)| (g + 2.0 * re, count))
+            .filter(|(t, _)| *t > 0.0)
+            .map(|(t, count)| t * count as f64)
+            .sum();
+        let bound = sum / self.layout.p as f64;
+        (bound - 1e-9 * (1.0 + bound.abs())).max(self.necessary_sampling_rate(decay))
     }
 
     /// The bound every (Q, W) obeys: λ ≥ γ + 2 max Re eig 𝔄 (docs/math.md §7), clamped at 0.
@@ -1085,6 +1124,76 @@ mod tests {
                     Some(KktFactorization::Qdldl),
                     "{text:.60}"
                 );
+            }
+        }
+    }
+
+    /// The reduction behind [`ObserverLmi::mode_bound`] (docs/math.md §7): on the kernel of
+    /// [H2, I], LMI (23) is He(P̃ 𝔄_γ) − λ H2ᵀ P2 H2 with P̃ = P1 + H2ᵀ P2 H2, whatever Q̄ and R̄
+    /// are, so they can be eliminated.
+    #[test]
+    fn lmi23_on_the_kernel_of_h2_i_is_free_of_q_r() {
+        let (n, p) = (6, 2);
+        let extended = matrix(n, n, 1);
+        let h2 = matrix(p, n, 2);
+        let spd = |k: usize, seed: u64| {
+            let a = matrix(k, k, seed);
+            &a * a.transpose() + DMatrix::identity(k, k)
+        };
+        let (gamma, lambda) = (0.3, 1.7);
+        let mut kernel = DMatrix::zeros(n + p, n);
+        kernel
+            .view_mut((0, 0), (n, n))
+            .copy_from(&DMatrix::identity(n, n));
+        kernel.view_mut((n, 0), (p, n)).copy_from(&(-&h2));
+        let (p1, p2) = (spd(n, 3), spd(p, 4));
+        let s = h2.transpose() * &p2 * &h2;
+        let p_tilde = &p1 + &s;
+        let reduced =
+            &p_tilde * &extended + extended.transpose() * &p_tilde + &p_tilde * gamma - &s * lambda;
+        for seed in [5u64, 6] {
+            let u = LmiUnknowns {
+                p1: p1.clone(),
+                p2: p2.clone(),
+                q_bar: matrix(n, p, seed) * 10.0,
+                r_bar: matrix(p, p, seed + 10) * 10.0,
+            };
+            let projected =
+                kernel.transpose() * lmi_block(&extended, &h2, &u, gamma, lambda) * &kernel;
+            let scale = reduced.abs().max();
+            assert!(
+                (&projected - &reduced).abs().max() <= 1e-12 * scale,
+                "seed {seed}"
+            );
+        }
+    }
+
+    /// The bound from all the modes lies below every single SDP's optimum (p = 1, P2 = 1, no
+    /// margin) on the p = 1 presets, and on Example 1 it is Σ (γ + 2 Re μ) over the modes
+    /// 0.8, ±i: 1.6 + 3γ, which that SDP approaches to 4.1·10⁻⁴ (clarabel).
+    #[test]
+    fn mode_bound_lies_below_the_single_sdps_optimum_and_is_1_6_plus_3_gamma_on_example1() {
+        for (text, example1) in [
+            (include_str!("../../../assets/presets/example1.json"), true),
+            (include_str!("../../../assets/presets/example2.json"), false),
+            (
+                include_str!("../../../assets/presets/ramp-double-integrator.json"),
+                false,
+            ),
+        ] {
+            let (lmi, _) = lmi_of(text);
+            for gamma in [0.0, 0.02, 0.07, 0.3] {
+                let decay = DecayRate(gamma);
+                let bound = lmi.mode_bound(decay);
+                assert!(bound >= lmi.necessary_sampling_rate(decay));
+                let (_, report, _) = lmi.min_rate_lower_bound(decay).expect("solves");
+                let star = report.objective.expect("an optimum");
+                assert!(star >= bound, "{text:.40} γ = {gamma}: {star} < {bound}");
+                if example1 {
+                    let want = 1.6 + 3.0 * gamma;
+                    assert!((bound - want).abs() <= 1e-8 * want, "{bound} vs {want}");
+                    assert!(star - bound <= 5e-4 * bound, "{star} vs {bound}");
+                }
             }
         }
     }

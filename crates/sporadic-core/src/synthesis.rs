@@ -640,8 +640,9 @@ pub struct MinRateReport {
     /// [largest λ below it found not certified (or the proven lower bound), smallest
     /// certified]: where the LMI's λ_min lies, as far as this solver can tell.
     pub sampling_rate_bracket: Option<[f64; 2]>,
-    /// A proven lower bound on the LMI's λ_min: the necessary bound, or for p = 1 the dual
-    /// objective of the single SDP when it is larger.
+    /// A proven lower bound on the LMI's λ_min: the bound from all the modes of 𝔄
+    /// (docs/math.md §7; for p = 1 the LMI's infimum), or for p = 1 the dual objective of
+    /// the single SDP when that is larger.
     pub sampling_rate_lower_bound: f64,
     /// γ + 2 max Re eig 𝔄: no observer of this structure does with less (docs/math.md §7).
     pub necessary_sampling_rate: f64,
@@ -659,6 +660,10 @@ pub enum MinRateMethod {
     /// a first candidate; a certified bisection decides.
     #[serde(rename = "single SDP bound (p = 1), certified bisection")]
     SingleSdp,
+    /// p = 1: LMI (23)'s infimum in closed form from the modes of 𝔄 (docs/math.md §7) is
+    /// the lower end, and a probe 4 tolerances above it certified: no SDP.
+    #[serde(rename = "closed-form infimum (p = 1), certified bisection")]
+    ModeBound,
     /// A certified bisection from the necessary bound.
     #[serde(rename = "bisection")]
     Bisection,
@@ -668,6 +673,7 @@ impl std::fmt::Display for MinRateMethod {
     fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
         f.write_str(match self {
             MinRateMethod::SingleSdp => "single SDP bound (p = 1), certified bisection",
+            MinRateMethod::ModeBound => "closed-form infimum (p = 1), certified bisection",
             MinRateMethod::Bisection => "bisection",
         })
     }
@@ -729,13 +735,42 @@ fn min_rate_search(
 ) -> Result<(MinRateReport, Option<crate::lmi::LmiUnknowns>)> {
     let tol = BISECTION_TOLERANCE;
     let necessary = lmi.necessary_sampling_rate(decay);
+    // λ > max(max t_i, Σ t_i / p) over the modes of 𝔄 (docs/math.md §7): a theorem; for
+    // p = 1 the infimum of LMI (23) itself.
+    let floor = lmi.mode_bound(decay);
     let mut prober = Prober::new(lmi, margin, cancel, work);
     let mut method = MinRateMethod::Bisection;
     // The single SDP's bound holds in exact arithmetic; the solver's dual objective is only
     // as good as its dual feasibility, so a certified point below it withdraws it (below).
     let mut proven = necessary;
     let mut candidate = None;
+    // p = 1: the infimum is known, and LMI (23)'s margin and normalization ask a little more
+    // (Example 1: λ_min 4·10⁻⁴ above it). A probe 4 tolerances above it, in the design's
+    // coordinates, certified at every γ of Example 1's curve; the search then starts from
+    // the infimum and needs no SDP (next, the probe that closes the bracket, in that point's
+    // coordinates). Where it does not certify (the margin asks more: `example2`, 0.7 % above
+    // the infimum, and the ramp), the search is the one it was before this probe, from the
+    // single SDP's optimum and coordinates: near such a boundary verdicts flip, and a search
+    // from this probe's lower end gave worse answers (`example2`'s 25-point curve: 14 of 25
+    // λ_min higher by up to 0.9 %, 6 lower, 359 solves against 258).
+    let mut failed_first_probe = None;
+    let mut first_probe = None;
     if design.dims.outputs == 1 {
+        let rate = floor * (1.0 + FIRST_CANDIDATE_OFFSET * tol) + 1e-9;
+        let probe = prober.probe(SamplingRate(rate), decay)?;
+        if probe.verdict == Verdict::Certified {
+            method = MinRateMethod::ModeBound;
+            candidate = Some(floor);
+            proven = floor;
+            first_probe = Some((rate, probe));
+        } else if probe.verdict == Verdict::NotCertified {
+            failed_first_probe = Some(rate);
+        }
+    }
+    // Nothing is probed below this: the theorem on the fast path; the necessary bound
+    // otherwise, as before.
+    let descent_floor = proven;
+    if design.dims.outputs == 1 && method != MinRateMethod::ModeBound {
         let (bound, report, point) = lmi.min_rate_lower_bound(decay)?;
         if let Some(star) = report
             .objective
@@ -769,6 +804,9 @@ fn min_rate_search(
             _ => {}
         }
     };
+    if let Some((rate, probe)) = first_probe {
+        consider(rate, probe, &mut lo, &mut best);
+    }
     // A certified λ: just above the single SDP's optimum, then geometrically upward (×8).
     // Posed in the single SDP's coordinates, the first probe is the one that closes the
     // bracket at once, at base/(1 − tol): base is the dual bound, or without a usable one
@@ -779,7 +817,9 @@ fn min_rate_search(
     // certified, it is the lower end.
     let framed = prober.frame.is_some();
     let mut closed_from_the_optimum = false;
-    if let Some(star) = candidate {
+    if let Some(star) = candidate
+        && best.is_none()
+    {
         let bounded = proven >= star * (1.0 - tol);
         let mut delta = if bounded && !framed {
             FIRST_CANDIDATE_OFFSET * tol
@@ -892,7 +932,7 @@ fn min_rate_search(
     let mut step = 0.01;
     while let Some(hi) = best.as_ref().map(|(r, _)| *r) {
         let below = hi * (1.0 - step);
-        if below <= necessary || budget == 0 || prober.exhausted {
+        if below <= descent_floor || budget == 0 || prober.exhausted {
             break;
         }
         budget -= 1;
@@ -906,7 +946,7 @@ fn min_rate_search(
         if probe.verdict == Verdict::Certified {
             // The bracket's lower end was a flip, or the single SDP's bound too optimistic.
             if below < proven {
-                proven = necessary;
+                proven = descent_floor;
             }
             lo = prober
                 .steps
@@ -928,6 +968,13 @@ fn min_rate_search(
         }
     }
     let sampling_rate_min = best.as_ref().map(|(r, _)| *r);
+    // The first probe's verdict, unused by the search from the single SDP, still bounds
+    // the bracket it reports.
+    if let (Some(f), Some(m)) = (failed_first_probe, sampling_rate_min)
+        && f < m
+    {
+        lo = lo.max(f);
+    }
     let sampling_rate_bracket = sampling_rate_min.map(|r| [lo.min(r), r]);
     let (rate, probe) = match best {
         Some(b) => b,
@@ -952,7 +999,7 @@ fn min_rate_search(
         .0,
         sampling_rate_min,
         sampling_rate_bracket,
-        sampling_rate_lower_bound: proven,
+        sampling_rate_lower_bound: proven.max(floor),
         necessary_sampling_rate: necessary,
         method,
         stopped: prober.stopped(),
@@ -1317,58 +1364,64 @@ mod tests {
         assert_eq!(one.values(), vec![0.3]);
     }
 
-    /// With the single SDP's dual bound as the lower end, Example 1's min-rate search takes
-    /// two probes: the λ that closes the bracket at once (bound/(1 − tol), posed in the
-    /// coordinates of the single SDP's optimum) certifies, and the check 1 % below the
-    /// answer does not. Posed in the design's coordinates it took three: λ⋆(1 + 4·tol) first,
-    /// then the closing λ in that point's coordinates (six when the first was at
-    /// λ⋆(1 + tol), which never certified there).
+    /// For p = 1 the search starts from LMI (23)'s infimum in closed form, Σ (γ + 2 Re μ)
+    /// over the modes μ of 𝔄 with γ + 2 Re μ > 0 (Example 1: 1.6 + 3γ): two probes, no SDP.
+    /// The first, 4 tolerances above it in the design's coordinates, certifies; the second
+    /// closes the bracket at bound/(1 − tol) in that point's coordinates and certifies too.
+    /// Synth's check 1 % below is not run: it lies below the theorem. (From the single SDP
+    /// the search took three solves and ended 4·10⁻⁴ higher; at γ = 0.045, where that SDP
+    /// ends `AlmostSolved`, four.)
     #[test]
-    fn example1_min_rate_from_the_dual_bound_takes_two_probes() {
+    fn example1_min_rate_from_the_closed_form_infimum_takes_two_probes() {
         let d = example1();
-        let r = min_rate(&d, DecayRate(0.1), 1e-3, &CancelToken::new()).expect("runs");
-        assert_eq!(r.method, MinRateMethod::SingleSdp);
-        let lambda_min = r.sampling_rate_min.expect("certified");
-        let bound = r.sampling_rate_lower_bound;
-        assert!(bound > r.necessary_sampling_rate, "the dual bound was used");
-        assert_eq!(r.steps.len(), 2, "{:?}", r.steps);
-        assert_eq!(
-            r.steps[0].sampling_rate, lambda_min,
-            "the closing λ is the answer"
-        );
-        assert!(r.steps[0].certified && !r.steps[1].certified);
-        assert_eq!(r.steps[1].sampling_rate, 0.99 * lambda_min, "synth's check");
-        assert!(lambda_min - bound <= BISECTION_TOLERANCE * lambda_min);
-        assert!(lambda_min <= bound * (1.0 + 1.01 * BISECTION_TOLERANCE));
-        assert!(r.design.verified);
+        for gamma in [0.045, 0.1] {
+            let r = min_rate(&d, DecayRate(gamma), 1e-3, &CancelToken::new()).expect("runs");
+            assert_eq!(r.method, MinRateMethod::ModeBound, "γ = {gamma}");
+            let infimum = 1.6 + 3.0 * gamma;
+            let bound = r.sampling_rate_lower_bound;
+            assert!(
+                (bound - infimum).abs() <= 1e-8 * infimum,
+                "{bound} vs {infimum}"
+            );
+            let lambda_min = r.sampling_rate_min.expect("certified");
+            assert_eq!(r.sampling_rate_bracket, Some([bound, lambda_min]));
+            assert!(lambda_min - bound <= BISECTION_TOLERANCE * lambda_min);
+            assert_eq!(r.steps.len(), 2, "{:?}", r.steps);
+            assert!(r.steps.iter().all(|s| s.certified), "{:?}", r.steps);
+            assert_eq!(r.steps[1].sampling_rate, lambda_min, "the closing λ");
+            assert!(
+                0.99 * lambda_min < bound,
+                "synth's check lies below the theorem"
+            );
+            assert!(r.design.verified);
+        }
     }
 
-    /// Where the single SDP ends `AlmostSolved` (Example 1, γ = 0.045) there is no dual
-    /// bound, and the lower end is a probe just below its optimum λ⋆: three probes, the
-    /// bracket one tolerance wide, where the search from the necessary bound took four and
-    /// ended 0.1 % higher (the first probe, at λ⋆(1 + tol) in the design's coordinates, did
-    /// not certify).
+    /// Where the probe above the closed-form infimum does not certify (`example2`, whose
+    /// margin asks 0.7 % more at γ = 0.02), the search from the single SDP runs as it did
+    /// without that probe; the probe still bounds the reported bracket, and the reported
+    /// lower bound is the infimum, far above the necessary bound.
     #[test]
-    fn example1_min_rate_without_the_dual_bound_probes_just_below_the_single_sdps_optimum() {
-        let d = example1();
-        let r = min_rate(&d, DecayRate(0.045), 1e-3, &CancelToken::new()).expect("runs");
+    fn example2_min_rate_falls_back_to_the_single_sdp_with_the_infimum_as_lower_bound() {
+        let (_, m) = Scenario::from_json(include_str!("../../../assets/presets/example2.json"))
+            .expect("preset");
+        let d = crate::design::design(&m).expect("design");
+        let r = min_rate(&d, DecayRate(0.02), 1e-3, &CancelToken::new()).expect("runs");
         assert_eq!(r.method, MinRateMethod::SingleSdp);
-        assert_eq!(
-            r.sampling_rate_lower_bound, r.necessary_sampling_rate,
-            "no dual bound"
+        let first = &r.steps[0];
+        assert!(!first.certified);
+        let bound = r.sampling_rate_lower_bound;
+        assert!(
+            (first.sampling_rate - bound * (1.0 + FIRST_CANDIDATE_OFFSET * BISECTION_TOLERANCE))
+                .abs()
+                < 1e-6
         );
-        let lambda_min = r.sampling_rate_min.expect("certified");
+        assert!(bound > r.necessary_sampling_rate + 0.4, "{bound}");
         let [lo, hi] = r.sampling_rate_bracket.expect("a bracket");
-        assert_eq!(hi, lambda_min);
-        assert!(hi - lo <= BISECTION_TOLERANCE * hi, "[{lo}, {hi}]");
-        assert_eq!(r.steps.len(), 3, "{:?}", r.steps);
-        assert!(r.steps[0].certified && r.steps[0].sampling_rate == lambda_min);
-        assert!(!r.steps[1].certified && r.steps[1].sampling_rate == lo);
-        assert_eq!(
-            r.steps[1].retries, 0,
-            "proven in the design's coordinates at once"
+        assert!(
+            bound <= lo && first.sampling_rate <= lo && lo <= hi,
+            "[{lo}, {hi}]"
         );
-        assert!(!r.steps[2].certified && r.steps[2].sampling_rate == 0.99 * lambda_min);
         assert!(r.design.verified);
     }
 

@@ -791,11 +791,19 @@ fn a_matrix_tooltip_on_a_phone_stays_on_the_screen() {
         let a = n.accesskit_node();
         a.label().or(a.value()).unwrap_or_default().to_string()
     };
+    // Scrolled into view first, as a user would: where it lies depends on what the panel
+    // shows above it.
+    h.query_all_by_role(Role::Label)
+        .find(|n| text_of(n).starts_with("Q = ["))
+        .expect("the designed Q is shown")
+        .scroll_to_me();
+    h.run_steps(5);
     let q = h
         .query_all_by_role(Role::Label)
         .find(|n| text_of(n).starts_with("Q = ["))
         .expect("the designed Q is shown")
         .rect();
+    assert!(q.max.y <= 844.0, "Q is on the screen: {q:?}");
     h.hover_at(q.center());
     h.run_steps(40);
     let (text, r) = h

@@ -360,6 +360,27 @@ fn check_ui(ui: &mut egui::Ui, c: &CheckReport) {
             number_ui(ui, 2.0 * a);
         });
     }
+    if let Some(b) = &c.lmi_rate_bound {
+        ui.horizontal_wrapped(|ui| {
+            ui.label(format!(
+                "at γ = {}, LMI (23) needs λ >",
+                short(b.decay_rate)
+            ));
+            number_ui(ui, b.sampling_rate);
+            ui.label(if b.infimum {
+                "(all the modes of 𝔄: its infimum)"
+            } else {
+                "(all the modes of 𝔄: a lower bound)"
+            })
+            .on_hover_text(
+                "Σ (γ + 2 Re μ) over the eigenvalues μ of 𝔄 with γ + 2 Re μ > 0, divided by \
+                 the number of outputs p (and at least the bound above). No certificate of \
+                 LMI (23) exists at a smaller λ. For one output it is the LMI's exact infimum: \
+                 the λ_min the searches find lies just above it (the margin ε and P ⪰ I ask a \
+                 little more). Example 1: 1.6 + 3γ, from 0.8 and ±i (docs/math.md §7).",
+            );
+        });
+    }
     if let Some(re) = &c.regulator_equations {
         line(
             ui,

@@ -62,6 +62,11 @@ fn check_reports_assumptions_dimensions_and_the_extended_closed_loop() {
     assert_eq!(v["dimensions"]["n"], 8);
     assert!((v["extended_closed_loop_decay"].as_f64().expect("decay") - 0.8).abs() < 1e-6);
     assert!(v["regulator_equations"]["x_p"].is_array());
+    // LMI (23)'s infimum at the scenario's γ = 0.1 from the modes 0.8 and ±i: 1.6 + 3γ.
+    let bound = &v["lmi_rate_bound"];
+    assert_eq!(bound["decay_rate"], 0.1);
+    assert_eq!(bound["infimum"], true);
+    assert!((bound["sampling_rate"].as_f64().expect("bound") - 1.9).abs() < 1e-8);
 }
 
 #[test]

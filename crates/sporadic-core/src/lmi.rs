@@ -315,20 +315,8 @@ pub struct ObserverLmi {
 
 impl ObserverLmi {
     pub fn new(design: &crate::design::Design) -> Self {
-        let modes = crate::linalg::eigenvalue_clusters(&design.extended)
-            .map(|clusters| {
-                clusters
-                    .iter()
-                    .map(|c| {
-                        // A complex cluster stands for a conjugate pair.
-                        let pair = if c.im > 0.0 { 2 } else { 1 };
-                        (c.re, pair * c.multiplicity)
-                    })
-                    .collect()
-            })
-            .unwrap_or_default();
         Self {
-            modes,
+            modes: modes_of(&design.extended),
             ..Self::of_matrices(
                 design.extended.clone(),
                 design.h2.clone(),
@@ -476,16 +464,7 @@ impl ObserverLmi {
     /// is feasible for every larger λ when the unstable modes are observable. Less 10⁻⁹ of
     /// itself for the rounding of the eigenvalues' means; at least the necessary bound.
     pub fn mode_bound(&self, decay: DecayRate) -> f64 {
-        let g = decay.get();
-        let sum: f64 = self
-            .modes
-            .iter()
-            .map(|&(re, count)| (g + 2.0 * re, count))
-            .filter(|(t, _)| *t > 0.0)
-            .map(|(t, count)| t * count as f64)
-            .sum();
-        let bound = sum / self.layout.p as f64;
-        (bound - 1e-9 * (1.0 + bound.abs())).max(self.necessary_sampling_rate(decay))
+        bound_from_modes(&self.modes, self.layout.p, decay).max(self.necessary_sampling_rate(decay))
     }
 
     /// The bound every (Q, W) obeys: λ ≥ γ + 2 max Re eig 𝔄 (docs/math.md §7), clamped at 0.
@@ -875,6 +854,45 @@ impl ObserverLmi {
             .then(|| dual - 1e-6 * dual.abs().max(1.0));
         Ok((bound, report, point))
     }
+}
+
+/// The eigenvalues of 𝔄 as (Re μ, how many eigenvalues have it), one entry per cluster of
+/// computed eigenvalues (empty if they fail).
+fn modes_of(extended: &DMatrix<f64>) -> Vec<(f64, usize)> {
+    crate::linalg::eigenvalue_clusters(extended)
+        .map(|clusters| {
+            clusters
+                .iter()
+                .map(|c| {
+                    // A complex cluster stands for a conjugate pair.
+                    let pair = if c.im > 0.0 { 2 } else { 1 };
+                    (c.re, pair * c.multiplicity)
+                })
+                .collect()
+        })
+        .unwrap_or_default()
+}
+
+/// (1/p) Σ (γ + 2 Re μ) over the modes with γ + 2 Re μ > 0, less 10⁻⁹ of itself for the
+/// rounding of the clusters' means ([`ObserverLmi::mode_bound`] without the necessary
+/// bound).
+fn bound_from_modes(modes: &[(f64, usize)], p: usize, decay: DecayRate) -> f64 {
+    let g = decay.get();
+    let sum: f64 = modes
+        .iter()
+        .map(|&(re, count)| (g + 2.0 * re, count))
+        .filter(|(t, _)| *t > 0.0)
+        .map(|(t, count)| t * count as f64)
+        .sum();
+    let bound = sum / p.max(1) as f64;
+    bound - 1e-9 * (1.0 + bound.abs())
+}
+
+/// The λ LMI (23) must exceed at γ ([`ObserverLmi::mode_bound`], docs/math.md §7: for
+/// p = 1 its infimum), without assembling the LMI: what `check` reports.
+pub fn lmi_rate_bound(design: &crate::design::Design, decay: DecayRate) -> f64 {
+    let necessary = (decay.get() + 2.0 * design.extended_abscissa).max(0.0);
+    bound_from_modes(&modes_of(&design.extended), design.h2.nrows(), decay).max(necessary)
 }
 
 /// The work of one solve of LMI (23) of size d = n + p, in units of a solve of Example 1

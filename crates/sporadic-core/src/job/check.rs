@@ -21,6 +21,15 @@ pub struct DimensionsReport {
     pub n: Option<usize>,
 }
 
+/// [`CheckReport::lmi_rate_bound`]: the bound at one γ.
+#[derive(Clone, Copy, Debug, Serialize, Deserialize, PartialEq)]
+pub struct LmiRateBound {
+    pub decay_rate: f64,
+    pub sampling_rate: f64,
+    /// p = 1: the bound is the infimum; p > 1: a lower bound only.
+    pub infimum: bool,
+}
+
 /// The CLI's `check` answer.
 #[derive(Clone, Debug, Serialize, Deserialize, PartialEq)]
 pub struct CheckReport {
@@ -30,6 +39,11 @@ pub struct CheckReport {
     pub extended_closed_loop_decay: Option<f64>,
     /// max Re eig 𝔄: every observer needs λ ≥ γ + 2 · this.
     pub extended_abscissa: Option<f64>,
+    /// At the scenario's γ (when it has one): the λ that LMI (23) must exceed, from all the
+    /// modes of 𝔄 (docs/math.md §7; for p = 1 the LMI's infimum, which its λ_min approaches
+    /// from above).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub lmi_rate_bound: Option<LmiRateBound>,
     pub regulator_equations: Option<RegulatorEquations>,
     pub design: Option<DesignReport>,
     /// Why the regulator could not be built, when it could not.
@@ -64,6 +78,14 @@ pub(super) fn check(model: &Model) -> Result<CheckReport> {
         },
         extended_closed_loop_decay: design.as_ref().map(|x| x.extended_closed_loop_decay),
         extended_abscissa: design.as_ref().map(|x| x.extended_abscissa),
+        lmi_rate_bound: design
+            .as_ref()
+            .zip(model.decay_rate)
+            .map(|(x, g)| LmiRateBound {
+                decay_rate: g.get(),
+                sampling_rate: crate::lmi::lmi_rate_bound(x, g),
+                infimum: d.outputs == 1,
+            }),
         regulator_equations,
         design: design.as_ref().map(Design::report),
         design_error,

@@ -745,8 +745,8 @@ fn min_rate_search(
     let mut proven = necessary;
     let mut candidate = None;
     // p = 1: the infimum is known, and LMI (23)'s margin and normalization ask a little more
-    // (Example 1: λ_min 4·10⁻⁴ above it). A probe 4 tolerances above it, in the design's
-    // coordinates, certified at every γ of Example 1's curve; the search then starts from
+    // (Example 1: λ_min is certified 10⁻³ above it). A probe 4 tolerances above it, in the
+    // design's coordinates, certified at every γ of Example 1's curve; the search then starts from
     // the infimum and needs no SDP (next, the probe that closes the bracket, in that point's
     // coordinates). Where it does not certify (the margin asks more: `example2`, 0.7 % above
     // the infimum, and the ramp), the search is the one it was before this probe, from the

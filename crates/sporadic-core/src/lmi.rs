@@ -469,7 +469,7 @@ impl ObserverLmi {
 
     /// The bound every (Q, W) obeys: λ ≥ γ + 2 max Re eig 𝔄 (docs/math.md §7), clamped at 0.
     pub fn necessary_sampling_rate(&self, decay: DecayRate) -> f64 {
-        (decay.get() + 2.0 * self.extended_abscissa).max(0.0)
+        necessary_rate(self.extended_abscissa, decay)
     }
 
     /// Feasibility SDP at (λ, γ) with margin ε by clarabel, and the eigenvalue check of its
@@ -891,8 +891,13 @@ fn bound_from_modes(modes: &[(f64, usize)], p: usize, decay: DecayRate) -> f64 {
 /// The λ LMI (23) must exceed at γ ([`ObserverLmi::mode_bound`], docs/math.md §7: for
 /// p = 1 its infimum), without assembling the LMI: what `check` reports.
 pub fn lmi_rate_bound(design: &crate::design::Design, decay: DecayRate) -> f64 {
-    let necessary = (decay.get() + 2.0 * design.extended_abscissa).max(0.0);
-    bound_from_modes(&modes_of(&design.extended), design.h2.nrows(), decay).max(necessary)
+    bound_from_modes(&modes_of(&design.extended), design.h2.nrows(), decay)
+        .max(necessary_rate(design.extended_abscissa, decay))
+}
+
+/// γ + 2 max Re eig 𝔄 clamped at 0, from the spectral abscissa of 𝔄 (docs/math.md §7).
+fn necessary_rate(extended_abscissa: f64, decay: DecayRate) -> f64 {
+    (decay.get() + 2.0 * extended_abscissa).max(0.0)
 }
 
 /// The work of one solve of LMI (23) of size d = n + p, in units of a solve of Example 1

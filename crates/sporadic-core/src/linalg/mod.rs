@@ -389,6 +389,37 @@ pub fn block_diag(blocks: &[&DMatrix<f64>]) -> DMatrix<f64> {
     out
 }
 
+/// The matrix sign function of a square matrix with no eigenvalue on the imaginary axis:
+/// S = lim Z_k, Z_{k+1} = (Z_k/c_k + c_k Z_k⁻¹)/2 from Z_0 = A, with determinant scaling
+/// c_k = |det Z_k|^{1/n} (Newton's iteration; Roberts 1980, Byers 1987). (I + S)/2 projects
+/// onto A's invariant subspace for its eigenvalues with Re > 0, along the one for Re < 0.
+pub(crate) fn matrix_sign(a: &DMatrix<f64>) -> Result<DMatrix<f64>> {
+    let dim = a.nrows();
+    let mut z = a.clone();
+    for _ in 0..100 {
+        let lu = z.clone().lu();
+        let log_det: f64 = (0..dim).map(|i| lu.u()[(i, i)].abs().ln()).sum();
+        if !log_det.is_finite() {
+            return Err(numerical(
+                "an eigenvalue on the imaginary axis (sign iteration hit a singular matrix)",
+            ));
+        }
+        let c = (log_det / dim as f64).exp();
+        let z_inv = lu
+            .try_inverse()
+            .ok_or_else(|| numerical("a singular sign iterate"))?;
+        let next = (&z / c + z_inv * c) * 0.5;
+        let change = norm1(&(&next - &z));
+        z = next;
+        if change <= 1e-13 * norm1(&z) {
+            return Ok(z);
+        }
+    }
+    Err(numerical(
+        "eigenvalues too near the imaginary axis (the sign iteration did not converge)",
+    ))
+}
+
 /// The stabilizing solution X = Xᵀ ⪰ 0 of the continuous-time algebraic Riccati equation
 /// AᵀX + XA − X B R⁻¹ Bᵀ X + Q = 0, by the matrix sign function of the Hamiltonian
 /// [[A, −BR⁻¹Bᵀ], [−Q, −Aᵀ]] (Newton iteration with determinant scaling; Roberts 1980,
@@ -406,34 +437,11 @@ pub(crate) fn care(
         .try_inverse()
         .ok_or_else(|| numerical("Riccati: R is singular"))?;
     let g = b * r_inv * b.transpose();
-    let mut z = block(&[&[Some(a), Some(&-&g)], &[Some(&-q), Some(&-a.transpose())]]);
-    let dim = 2 * n;
-    let mut converged = false;
-    for _ in 0..100 {
-        let lu = z.clone().lu();
-        let log_det: f64 = (0..dim).map(|i| lu.u()[(i, i)].abs().ln()).sum();
-        if !log_det.is_finite() {
-            return Err(numerical(
-                "Riccati: Hamiltonian has an eigenvalue on the imaginary axis (sign iteration hit a singular matrix)",
-            ));
-        }
-        let c = (log_det / dim as f64).exp();
-        let z_inv = lu
-            .try_inverse()
-            .ok_or_else(|| numerical("Riccati: singular sign iterate"))?;
-        let next = (&z / c + z_inv * c) * 0.5;
-        let change = norm1(&(&next - &z));
-        z = next;
-        if change <= 1e-13 * norm1(&z) {
-            converged = true;
-            break;
-        }
-    }
-    if !converged {
-        return Err(numerical(
-            "Riccati: sign iteration did not converge (eigenvalues near the imaginary axis)",
-        ));
-    }
+    let hamiltonian = block(&[&[Some(a), Some(&-&g)], &[Some(&-q), Some(&-a.transpose())]]);
+    let z = matrix_sign(&hamiltonian).map_err(|e| match e {
+        CoreError::Numerical(m) => numerical(format!("Riccati: the Hamiltonian has {m}")),
+        other => other,
+    })?;
     let w11 = z.view((0, 0), (n, n)).into_owned();
     let w12 = z.view((0, n), (n, n)).into_owned();
     let w21 = z.view((n, 0), (n, n)).into_owned();

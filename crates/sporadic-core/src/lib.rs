@@ -48,6 +48,7 @@ pub mod design;
 pub mod engine;
 pub mod error;
 pub mod finite;
+mod infimum;
 mod ipm;
 pub mod job;
 pub mod limits;

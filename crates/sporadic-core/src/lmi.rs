@@ -326,7 +326,11 @@ impl ObserverLmi {
     }
 
     /// LMI (23) for (𝔄, H2) = (`extended`, `h2`).
-    fn of_matrices(extended: DMatrix<f64>, h2: DMatrix<f64>, extended_abscissa: f64) -> Self {
+    pub(crate) fn of_matrices(
+        extended: DMatrix<f64>,
+        h2: DMatrix<f64>,
+        extended_abscissa: f64,
+    ) -> Self {
         let layout = Layout {
             n: extended.nrows(),
             p: h2.nrows(),
@@ -445,6 +449,16 @@ impl ObserverLmi {
             q_bar: &t1t * &u.q_bar * t2,
             r_bar: &t2t * &u.r_bar * t2,
         }
+    }
+
+    /// (𝔄, H2) in the design's coordinates.
+    pub(crate) fn matrices(&self) -> (&DMatrix<f64>, &DMatrix<f64>) {
+        (&self.extended, &self.h2)
+    }
+
+    /// p, the number of outputs.
+    pub(crate) fn outputs(&self) -> usize {
+        self.layout.p
     }
 
     /// n + p, the size of LMI (23).

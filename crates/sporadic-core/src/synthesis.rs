@@ -175,12 +175,53 @@ fn synthesis_attempt(
             iterations,
         });
     }
+    // p > 1 above LMI (23)'s infimum: posed in the coordinates of the regularized Riccati
+    // point at λ, as the p > 1 searches probe (`two-output`: their λ_min lies 2.5·10⁻⁴ above
+    // the infimum, where the design's coordinates stall), so `synth` at a search's λ_min
+    // certifies as the search did.
+    let mut solves = probes + 1;
+    let mut iterations = iterations;
+    if lmi.outputs() > 1
+        && let Some(inf) = infimum_of(lmi, decay)?
+        && let Some(frame) = riccati_frame(lmi, &inf, rate, decay)
+    {
+        let framed = frame.solve(rate, decay, margin)?;
+        solves += 1;
+        iterations += u64::from(framed.solver.iterations.max(1));
+        if framed.certified {
+            return Ok(SynthesisAttempt {
+                attempt: framed,
+                solves,
+                iterations,
+            });
+        }
+    }
     let approach = approach_from_above(lmi, rate, decay, margin, cancel)?;
     Ok(SynthesisAttempt {
         attempt: approach.attempt.unwrap_or(first),
-        solves: probes + 1 + approach.solves,
+        solves: solves + approach.solves,
         iterations: iterations + approach.iterations,
     })
+}
+
+/// LMI (23)'s infimum at γ for the design's (𝔄, H2) ([`crate::infimum::infimum`]).
+fn infimum_of(lmi: &ObserverLmi, decay: DecayRate) -> Result<Option<crate::infimum::Infimum>> {
+    let (extended, h2) = lmi.matrices();
+    crate::infimum::infimum(extended, h2, decay)
+}
+
+/// LMI (23) posed in the coordinates of the regularized Riccati point at λ
+/// ([`crate::infimum::point_near`]), None when there is no such point (λ not above the
+/// infimum's upper end, a failed Riccati equation, or P1 not positive definite).
+fn riccati_frame(
+    lmi: &ObserverLmi,
+    inf: &crate::infimum::Infimum,
+    rate: SamplingRate,
+    decay: DecayRate,
+) -> Option<ObserverLmi> {
+    let (extended, h2) = lmi.matrices();
+    let point = crate::infimum::point_near(extended, h2, decay, inf, rate)?;
+    lmi.in_coordinates_near(&point)
 }
 
 /// Solves of LMI (23) that [`approach_from_above`] may spend (in work: typical solves).
@@ -664,6 +705,11 @@ pub enum MinRateMethod {
     /// the lower end, and a probe 4 tolerances above it certified: no SDP.
     #[serde(rename = "closed-form infimum (p = 1), certified bisection")]
     ModeBound,
+    /// p > 1: LMI (23)'s infimum from a generalized eigenvalue problem on the unstable
+    /// subspace of 𝔄_γ (docs/math.md §7), refuted just below by a checked certificate, is the
+    /// lower end, and the probe that closes the bracket from it certified.
+    #[serde(rename = "infimum by generalized eigenvalues (p > 1), one certified probe")]
+    Infimum,
     /// A certified bisection from the necessary bound.
     #[serde(rename = "bisection")]
     Bisection,
@@ -674,10 +720,16 @@ impl std::fmt::Display for MinRateMethod {
         f.write_str(match self {
             MinRateMethod::SingleSdp => "single SDP bound (p = 1), certified bisection",
             MinRateMethod::ModeBound => "closed-form infimum (p = 1), certified bisection",
+            MinRateMethod::Infimum => {
+                "infimum by generalized eigenvalues (p > 1), one certified probe"
+            }
             MinRateMethod::Bisection => "bisection",
         })
     }
 }
+
+/// A p > 1 search from LMI (23)'s refuted infimum first probes (1 + this·tol) times it.
+const INFIMUM_PROBE_OFFSET: f64 = 0.25;
 
 /// With the dual bound but no coordinates of the single SDP's optimum (posed in the design's
 /// coordinates), the first probe of a p = 1 search is at (1 + this·tol) times its optimum.
@@ -697,6 +749,9 @@ fn closing_rate(lo: f64, tol: f64) -> f64 {
 fn unbounded_base(star: f64) -> f64 {
     star * (1.0 - 1e-6)
 }
+
+/// Probes of a min-rate search's bisection and descent, at most.
+const MAX_BISECTION_PROBES: usize = 120;
 
 /// Largest λ tried before declaring γ out of reach.
 const MAX_SAMPLING_RATE: f64 = 1e6;
@@ -720,8 +775,20 @@ pub(crate) fn min_rate_with(
         margin,
         cancel,
         crate::limits::MAX_SEARCH_WORK,
+        Start::FromInfimum,
     )?
     .0)
+}
+
+/// Where a p > 1 min-rate search starts.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+enum Start {
+    /// From LMI (23)'s refuted infimum (`infimum.rs`), falling back to the bisection.
+    FromInfimum,
+    /// The bisection from the necessary bound alone: the path of a search whose probes
+    /// above the infimum do not certify, which its tests reach directly.
+    #[cfg_attr(not(test), allow(dead_code))]
+    Bisection,
 }
 
 /// [`min_rate_with`], with the certified point (P1, P2, Q̄, R̄) at λ_min when there is one.
@@ -732,6 +799,7 @@ fn min_rate_search(
     margin: f64,
     cancel: &CancelToken,
     work: f64,
+    start: Start,
 ) -> Result<(MinRateReport, Option<crate::lmi::LmiUnknowns>)> {
     let tol = BISECTION_TOLERANCE;
     let necessary = lmi.necessary_sampling_rate(decay);
@@ -767,7 +835,42 @@ fn min_rate_search(
             failed_first_probe = Some(rate);
         }
     }
-    // Nothing is probed below this: the theorem on the fast path; the necessary bound
+    // p > 1: LMI (23)'s infimum from the generalized eigenvalue problem on the unstable
+    // subspace of 𝔄_γ, refuted just below by a checked certificate (`infimum.rs`, docs/math.md
+    // §7). Probes at tol/4 above that lower end and then at the λ that closes the bracket,
+    // each posed in the coordinates of the regularized Riccati point at its λ: on
+    // `two-output`'s 10-point curve the first certified at every γ, in 7–8 iterations, where
+    // the bisection from the necessary bound took 17–27 solves a point through the stall
+    // band near λ_min. Where neither certifies, the search is the one it was before, in the
+    // design's coordinates, and a probe that did not certify only bounds its bracket.
+    if design.dims.outputs > 1
+        && start == Start::FromInfimum
+        && let Some(inf) = infimum_of(lmi, decay)?
+        && let Some(lower) = inf.lower
+    {
+        let lower = lower.max(floor);
+        for rate in [
+            lower * (1.0 + INFIMUM_PROBE_OFFSET * tol),
+            closing_rate(lower, tol),
+        ] {
+            let Some(frame) = riccati_frame(lmi, &inf, SamplingRate(rate), decay) else {
+                continue;
+            };
+            prober.frame = Some(frame);
+            let probe = prober.probe(SamplingRate(rate), decay)?;
+            if probe.verdict == Verdict::Certified {
+                method = MinRateMethod::Infimum;
+                proven = lower;
+                first_probe = Some((rate, probe));
+                break;
+            }
+            prober.frame = None;
+            if probe.verdict == Verdict::NotCertified {
+                failed_first_probe = Some(rate);
+            }
+        }
+    }
+    // Nothing is probed below this: the theorem on the fast paths; the necessary bound
     // otherwise, as before.
     let descent_floor = proven;
     if design.dims.outputs == 1 && method != MinRateMethod::ModeBound {
@@ -899,7 +1002,7 @@ fn min_rate_search(
     // steps of 1 % (doubling while they certify, back to 1 % when one does not), which ends
     // only when 0.99·λ_min has been probed and does not certify. Unknown regions and flips
     // near the boundary cannot hide a certifiable λ more than 1 % below the answer.
-    let mut budget = 120usize;
+    let mut budget = MAX_BISECTION_PROBES;
     let bisect = |lo: &mut f64,
                   best: &mut Option<(f64, Probe)>,
                   prober: &mut Prober,
@@ -1187,8 +1290,15 @@ pub fn curve_points(
         |slot| {
             cancel.check()?;
             let k = indices[slot];
-            let (r, unknowns) =
-                min_rate_search(&lmi, design, DecayRate(values[k]), margin, cancel, work)?;
+            let (r, unknowns) = min_rate_search(
+                &lmi,
+                design,
+                DecayRate(values[k]),
+                margin,
+                cancel,
+                work,
+                Start::FromInfimum,
+            )?;
             let solves = r.steps.iter().map(|s| 1 + s.retries).sum::<usize>()
                 + usize::from(r.method == MinRateMethod::SingleSdp);
             let feasible = r.design.feasible;
@@ -1463,11 +1573,42 @@ mod tests {
     /// with every retry, and from then on only the retry in the design's coordinates (the one
     /// that proves infeasibility there) is tried, so no second probe runs all three.
     #[test]
-    fn two_output_search_runs_the_full_round_of_retries_on_one_fruitless_probe_only() {
+    fn two_output_min_rate_from_the_refuted_infimum_takes_one_probe() {
         let (_, m) = Scenario::from_json(include_str!("../../../assets/presets/two-output.json"))
             .expect("preset");
         let d = crate::design::design(&m).expect("design");
-        let r = min_rate(&d, DecayRate(0.1133), m.margin, &CancelToken::new()).expect("runs");
+        for g in [0.02, 0.1133, 0.3] {
+            let r = min_rate(&d, DecayRate(g), m.margin, &CancelToken::new()).expect("runs");
+            assert_eq!(r.method, MinRateMethod::Infimum, "γ = {g}: {:#?}", r.steps);
+            assert_eq!(r.steps.len(), 1, "{:#?}", r.steps);
+            // The lower end is the infimum 1 + 4γ refuted 10⁻⁶ below it (infimum.rs).
+            let infimum = 1.0 + 4.0 * g;
+            let [lo, hi] = r.sampling_rate_bracket.expect("bracket");
+            assert!((lo / infimum - 1.0).abs() <= 2e-6, "{lo}");
+            assert_eq!(r.sampling_rate_lower_bound, lo);
+            let lam = r.sampling_rate_min.expect("certified");
+            assert_eq!(hi, lam);
+            assert!(lam <= lo * (1.0 + INFIMUM_PROBE_OFFSET * BISECTION_TOLERANCE) * (1.0 + 1e-12));
+            assert!(r.design.feasible && r.design.verified);
+        }
+    }
+
+    #[test]
+    fn two_output_bisection_runs_the_full_round_of_retries_on_one_fruitless_probe_only() {
+        let (_, m) = Scenario::from_json(include_str!("../../../assets/presets/two-output.json"))
+            .expect("preset");
+        let d = crate::design::design(&m).expect("design");
+        let (r, _) = min_rate_search(
+            &ObserverLmi::new(&d),
+            &d,
+            DecayRate(0.1133),
+            m.margin,
+            &CancelToken::new(),
+            crate::limits::MAX_SEARCH_WORK,
+            Start::Bisection,
+        )
+        .expect("runs");
+        assert_eq!(r.method, MinRateMethod::Bisection);
         let (probes, synth_check) = r.steps.split_at(r.steps.len() - 1);
         let full_rounds: Vec<usize> = (0..probes.len())
             .filter(|&k| probes[k].verdict == Verdict::Unknown && probes[k].retries == 3)

@@ -264,11 +264,14 @@ fn automatic_design_works_for_two_inputs_and_two_outputs() {
     let r = min_rate(&d, DecayRate(0.05), m.margin, &CancelToken::new()).expect("runs");
     assert_eq!(
         r.method,
-        MinRateMethod::Bisection,
-        "p = 2 has no single-SDP shortcut"
+        MinRateMethod::Infimum,
+        "p = 2: from LMI (23)'s refuted infimum, one probe"
     );
     let lam = r.sampling_rate_min.expect("reachable");
-    assert!(lam >= r.necessary_sampling_rate);
+    assert!(
+        lam >= r.sampling_rate_lower_bound
+            && r.sampling_rate_lower_bound >= r.necessary_sampling_rate
+    );
     assert!(r.design.verified, "{:?}", r.design.ms_decay_rate);
 }
 

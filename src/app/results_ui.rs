@@ -368,16 +368,19 @@ fn check_ui(ui: &mut egui::Ui, c: &CheckReport) {
             ));
             number_ui(ui, b.sampling_rate);
             ui.label(if b.infimum {
-                "(all the modes of 𝔄: its infimum)"
+                "(its infimum)"
             } else {
-                "(all the modes of 𝔄: a lower bound)"
+                "(from all the modes of 𝔄: a lower bound)"
             })
             .on_hover_text(
-                "Σ (γ + 2 Re μ) over the eigenvalues μ of 𝔄 with γ + 2 Re μ > 0, divided by \
-                 the number of outputs p (and at least the bound above). No certificate of \
-                 LMI (23) exists at a smaller λ. For one output it is the LMI's exact infimum: \
-                 the λ_min the searches find lies just above it (the margin ε and P ⪰ I ask a \
-                 little more). Example 1: 1.6 + 3γ, from 0.8 and ±i (docs/math.md §7).",
+                "No certificate of LMI (23) exists at a smaller λ. For one output it is the \
+                 LMI's exact infimum Σ (γ + 2 Re μ) over the eigenvalues μ of 𝔄 with \
+                 γ + 2 Re μ > 0 (Example 1: 1.6 + 3γ, from 0.8 and ±i). For several outputs it \
+                 is the smallest, over the weight R of the outputs, of the largest generalized \
+                 eigenvalue of a Lyapunov problem on those modes, refuted just below by a \
+                 checked certificate (two-output: 1 + 4γ); when that fails, the sum above \
+                 divided by p. The λ_min the searches find lies just above it: the margin ε and \
+                 P ⪰ I ask a little more (docs/math.md §7).",
             );
         });
     }

@@ -70,6 +70,19 @@ fn check_reports_assumptions_dimensions_and_the_extended_closed_loop() {
 }
 
 #[test]
+fn check_reports_the_refuted_infimum_of_lmi_23_for_two_outputs() {
+    let (code, v, _) = run(&["check", &preset("two-output")]);
+    assert_eq!(code, 0);
+    // At the scenario's γ = 0.05: 1 + 4γ, refuted 10⁻⁶ below (docs/math.md §7), where the
+    // modes alone give max(1 + γ, (1 + 7γ)/2) = 1.05.
+    let bound = &v["lmi_rate_bound"];
+    assert_eq!(bound["decay_rate"], 0.05);
+    assert_eq!(bound["infimum"], true);
+    let lam = bound["sampling_rate"].as_f64().expect("bound");
+    assert!(lam < 1.2 && lam > 1.2 * (1.0 - 2e-6), "{lam}");
+}
+
+#[test]
 fn synth_answers_with_q_w_exact_rates_and_the_solver() {
     let (code, v, _) = run(&["synth", &preset("example1")]);
     assert_eq!(code, 0);

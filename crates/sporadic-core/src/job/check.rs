@@ -26,7 +26,9 @@ pub struct DimensionsReport {
 pub struct LmiRateBound {
     pub decay_rate: f64,
     pub sampling_rate: f64,
-    /// p = 1: the bound is the infimum; p > 1: a lower bound only.
+    /// The bound is LMI (23)'s infimum (p = 1: in closed form; p > 1: the infimum refuted
+    /// just below by a checked certificate, `infimum.rs`); false when only the modes' bound
+    /// is known (p > 1 when the infimum's computation gave no certificate).
     pub infimum: bool,
 }
 
@@ -48,6 +50,23 @@ pub struct CheckReport {
     pub design: Option<DesignReport>,
     /// Why the regulator could not be built, when it could not.
     pub design_error: Option<String>,
+}
+
+/// The λ LMI (23) must exceed at γ: the modes' bound, and for p > 1 the refuted infimum when
+/// it is larger (a failure to compute it only leaves the modes' bound).
+fn lmi_rate_bound(design: &Design, decay: crate::rates::DecayRate) -> LmiRateBound {
+    let bound = crate::lmi::lmi_rate_bound(design, decay);
+    let refuted = (design.h2.nrows() > 1)
+        .then(|| crate::infimum::infimum(&design.extended, &design.h2, decay).ok())
+        .flatten()
+        .flatten()
+        .and_then(|i| i.lower)
+        .filter(|l| l.is_finite());
+    LmiRateBound {
+        decay_rate: decay.get(),
+        sampling_rate: refuted.map_or(bound, |l| l.max(bound)),
+        infimum: design.h2.nrows() == 1 || refuted.is_some(),
+    }
 }
 
 /// Everything `check` reports about a validated model.
@@ -81,11 +100,7 @@ pub(super) fn check(model: &Model) -> Result<CheckReport> {
         lmi_rate_bound: design
             .as_ref()
             .zip(model.decay_rate)
-            .map(|(x, g)| LmiRateBound {
-                decay_rate: g.get(),
-                sampling_rate: crate::lmi::lmi_rate_bound(x, g),
-                infimum: d.outputs == 1,
-            }),
+            .map(|(x, g)| lmi_rate_bound(x, g)),
         regulator_equations,
         design: design.as_ref().map(Design::report),
         design_error,

@@ -1033,9 +1033,14 @@ fn min_rate_search(
     };
     bisect(&mut lo, &mut best, &mut prober, &mut budget)?;
     let mut step = 0.01;
+    let mut out_of_probes = false;
     while let Some(hi) = best.as_ref().map(|(r, _)| *r) {
         let below = hi * (1.0 - step);
-        if below <= descent_floor || budget == 0 || prober.exhausted {
+        if below <= descent_floor || prober.exhausted {
+            break;
+        }
+        if budget == 0 {
+            out_of_probes = true;
             break;
         }
         budget -= 1;
@@ -1105,7 +1110,16 @@ fn min_rate_search(
         sampling_rate_lower_bound: proven.max(floor),
         necessary_sampling_rate: necessary,
         method,
-        stopped: prober.stopped(),
+        // Out of probes, the bisection or the descent below the answer did not finish: the
+        // answer is not checked 1 % below (fuzz seed 1005805, entries of 10⁷: 125 steps, and
+        // `synth` certified 0.99·λ_min), which the report must say.
+        stopped: prober.stopped().or_else(|| {
+            out_of_probes.then(|| {
+                format!(
+                    "the search stopped at its limit of {MAX_BISECTION_PROBES} bisection probes: its bracket is as far as it got"
+                )
+            })
+        }),
         steps: prober.steps,
     };
     Ok((r, unknowns))

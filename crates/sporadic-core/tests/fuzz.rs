@@ -661,9 +661,12 @@ fn a_few_hundred_scenarios_keep_every_contract() {
 /// 2215330, 2215558, 2216960 (p = 1): an experiment that skipped that computation when
 /// 0.99·λ_min lay under the single SDP's dual bound let `synth` certify there (10 of 2242
 /// searches of seeds 2.2e6..): the dual bound is not a safe place to stop.
+/// 1005805 (p = 1, entries of 10⁷): the search ran out of its 120 bisection probes before
+/// its check 1 % below the answer, and `synth` certified there; such a search now reports
+/// that it stopped.
 const REGRESSION_SEEDS: &[u64] = &[
     2_009_777, 2_076_085, 2_204_059, 2_207_030, 2_218_496, 2_220_963, 2_223_236, 2_215_330,
-    2_215_558, 2_216_960,
+    2_215_558, 2_216_960, 1_005_805,
 ];
 
 #[test]

@@ -707,7 +707,7 @@ pub enum MinRateMethod {
     ModeBound,
     /// p > 1: LMI (23)'s infimum from a generalized eigenvalue problem on the unstable
     /// subspace of 𝔄_γ (docs/math.md §7), refuted just below by a checked certificate, is the
-    /// lower end, and the probe that closes the bracket from it certified.
+    /// lower end, and a probe tol/4 above it (or the one that closes the bracket) certified.
     #[serde(rename = "infimum by generalized eigenvalues (p > 1), one certified probe")]
     Infimum,
     /// A certified bisection from the necessary bound.
@@ -1583,9 +1583,8 @@ mod tests {
         assert!(r.design.feasible && r.design.decay_rate == g);
     }
 
-    /// `two-output` at γ = 0.1133 meets the stall band below λ_min ≈ 1.454: a probe there fails
-    /// with every retry, and from then on only the retry in the design's coordinates (the one
-    /// that proves infeasibility there) is tried, so no second probe runs all three.
+    /// From LMI (23)'s infimum, refuted just below (infimum.rs), one probe posed in the
+    /// Riccati point's coordinates certifies within tol/4 of it.
     #[test]
     fn two_output_min_rate_from_the_refuted_infimum_takes_one_probe() {
         let (_, m) = Scenario::from_json(include_str!("../../../assets/presets/two-output.json"))
@@ -1607,6 +1606,10 @@ mod tests {
         }
     }
 
+    /// The bisection (`Start::Bisection`) on `two-output` at γ = 0.1133 meets the stall band
+    /// below λ_min ≈ 1.454: a probe there fails with every retry, and from then on only the
+    /// retry in the design's coordinates (the one that proves infeasibility there) is tried,
+    /// so no second probe runs all three.
     #[test]
     fn two_output_bisection_runs_the_full_round_of_retries_on_one_fruitless_probe_only() {
         let (_, m) = Scenario::from_json(include_str!("../../../assets/presets/two-output.json"))

@@ -34,8 +34,10 @@
 use nalgebra::{DMatrix, SymmetricEigen};
 
 use crate::error::Result;
-use crate::linalg::{care, matrix_sign, symmetric_eigenvalues, triangle_len, upper_index};
-use crate::lmi::LmiUnknowns;
+use crate::linalg::{
+    SylvesterOperator, care, matrix_sign, symmetric_eigenvalues, triangle_len, upper_index,
+};
+use crate::lmi::{LmiUnknowns, sym_from_vars};
 use crate::rates::{DecayRate, SamplingRate};
 use crate::sdp::{AffineSymMap, SdpProblem};
 
@@ -59,35 +61,14 @@ struct Unstable {
     /// M(E_i).
     m_basis: Vec<DMatrix<f64>>,
     /// The operator S ↦ V of A_u V + V A_uᵀ = S, factored once.
-    adjoint: Lyapunov,
+    adjoint: SylvesterOperator,
 }
 
-/// X ↦ the solution Y of a Y + Y b = X (k × k), its Kronecker matrix LU-factored once.
-struct Lyapunov {
-    k: usize,
-    lu: nalgebra::LU<f64, nalgebra::Dyn, nalgebra::Dyn>,
-}
-
-impl Lyapunov {
-    fn new(a: &DMatrix<f64>, b: &DMatrix<f64>) -> Self {
-        let k = a.nrows();
-        let eye = DMatrix::<f64>::identity(k, k);
-        let op = crate::linalg::kron(&eye, a) + crate::linalg::kron(&b.transpose(), &eye);
-        Self { k, lu: op.lu() }
-    }
-
-    fn solve(&self, x: &DMatrix<f64>) -> Option<DMatrix<f64>> {
-        let rhs = nalgebra::DVector::from_column_slice(x.as_slice());
-        let y = self.lu.solve(&rhs)?;
-        let y = DMatrix::from_column_slice(self.k, self.k, y.as_slice());
-        let y = (&y + y.transpose()) * 0.5;
-        y.iter().all(|v| v.is_finite()).then_some(y)
-    }
-}
-
-/// The symmetric p × p matrix whose upper triangle (column by column) is `x[..]`.
-fn symmetric_of(x: &[f64], p: usize) -> DMatrix<f64> {
-    DMatrix::from_fn(p, p, |i, j| x[upper_index(i.min(j), i.max(j))])
+/// The symmetric solution Y of a Y + Y b = X for symmetric X (a Lyapunov operator), with
+/// rounding's asymmetry removed; None when it fails.
+fn symmetric_solution(op: &SylvesterOperator, x: &DMatrix<f64>) -> Option<DMatrix<f64>> {
+    let y = op.solve(x).ok()?;
+    Some((&y + y.transpose()) * 0.5)
 }
 
 /// λ_max(W⁻¹ M) for W ≻ 0 (infinite when W is not numerically positive definite).
@@ -133,16 +114,16 @@ impl Unstable {
         }
         let c_u = h2 * &v_u;
         // W A_u + A_uᵀ W = M is a Y + Y b = X with a = A_uᵀ, b = A_u.
-        let lyapunov = Lyapunov::new(&a_u.transpose(), &a_u);
-        let adjoint = Lyapunov::new(&a_u, &a_u.transpose());
+        let lyapunov = SylvesterOperator::new(&a_u.transpose(), &a_u);
+        let adjoint = SylvesterOperator::new(&a_u, &a_u.transpose());
         let mut w_basis = Vec::new();
         let mut m_basis = Vec::new();
         let mut e = vec![0.0; triangle_len(p)];
         for i in 0..e.len() {
             e[i] = 1.0;
-            let m = c_u.transpose() * symmetric_of(&e, p) * &c_u;
+            let m = c_u.transpose() * sym_from_vars(&e, 0, p) * &c_u;
             e[i] = 0.0;
-            w_basis.push(lyapunov.solve(&m)?);
+            w_basis.push(symmetric_solution(&lyapunov, &m)?);
             m_basis.push(m);
         }
         Some(Self {
@@ -195,7 +176,7 @@ impl Unstable {
         problem.set_objective(c);
         problem.add_equality((0..p).map(|i| (upper_index(i, i), 1.0)).collect(), 1.0);
         let gap = AffineSymMap::from_linear(k, nv, &DMatrix::zeros(k, k), |x| {
-            let r = symmetric_of(&x[..np], p);
+            let r = sym_from_vars(&x[..np], 0, p);
             (Self::combine(&self.w_basis, &r) * lambda - Self::combine(&self.m_basis, &r))
                 - scale * x[t]
         });
@@ -204,13 +185,13 @@ impl Unstable {
             p,
             nv,
             &DMatrix::zeros(p, p),
-            |x| symmetric_of(&x[..np], p),
+            |x| sym_from_vars(&x[..np], 0, p),
         ));
         let solution = problem.solve()?;
         if !solution.report.claims_solution() || solution.x.iter().any(|v| !v.is_finite()) {
             return Ok(None);
         }
-        Ok(Some(symmetric_of(&solution.x[..np], p)))
+        Ok(Some(sym_from_vars(&solution.x[..np], 0, p)))
     }
 
     /// Whether λ is refuted, up to rounding, by a certificate S (module doc), found by the small SDP
@@ -226,7 +207,7 @@ impl Unstable {
         let mut v_basis = Vec::with_capacity(nk);
         for i in 0..nk {
             e[i] = 1.0;
-            let Some(v) = self.adjoint.solve(&symmetric_of(&e, k)) else {
+            let Some(v) = symmetric_solution(&self.adjoint, &sym_from_vars(&e, 0, k)) else {
                 return Ok(false);
             };
             e[i] = 0.0;
@@ -244,14 +225,14 @@ impl Unstable {
             k,
             nv,
             &DMatrix::zeros(k, k),
-            |x| symmetric_of(&x[..nk], k),
+            |x| sym_from_vars(&x[..nk], 0, k),
         ));
         problem.add_psd(AffineSymMap::from_linear(
             p,
             nv,
             &DMatrix::zeros(p, p),
             |x| {
-                let s = symmetric_of(&x[..nk], k);
+                let s = sym_from_vars(&x[..nk], 0, k);
                 let v = Self::combine(&v_basis, &s);
                 DMatrix::identity(p, p) * x[s_var] - g_of(&s, &v)
             },
@@ -260,7 +241,7 @@ impl Unstable {
         if solution.x.iter().any(|v| !v.is_finite()) {
             return Ok(false);
         }
-        let s = symmetric_of(&solution.x[..nk], k);
+        let s = sym_from_vars(&solution.x[..nk], 0, k);
         let Some(eig) = SymmetricEigen::try_new(s, f64::EPSILON, 10_000 * k) else {
             return Ok(false);
         };
@@ -271,7 +252,7 @@ impl Unstable {
         let clipped = eig.eigenvalues.map(|v| v.max(1e-12 * trace));
         let s = &eig.eigenvectors * DMatrix::from_diagonal(&clipped) * eig.eigenvectors.transpose();
         let s = (&s + s.transpose()) * 0.5;
-        let Some(v) = self.adjoint.solve(&s) else {
+        let Some(v) = symmetric_solution(&self.adjoint, &s) else {
             return Ok(false);
         };
         let g = g_of(&s, &v);

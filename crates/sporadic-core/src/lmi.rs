@@ -13,7 +13,7 @@ use crate::sdp::{
 };
 
 /// The symmetric matrix whose upper triangle (column by column) is `x[offset..]`.
-fn sym_from_vars(x: &[f64], offset: usize, n: usize) -> DMatrix<f64> {
+pub(crate) fn sym_from_vars(x: &[f64], offset: usize, n: usize) -> DMatrix<f64> {
     DMatrix::from_fn(n, n, |i, j| {
         let (a, b) = if i <= j { (i, j) } else { (j, i) };
         x[offset + upper_index(a, b)]

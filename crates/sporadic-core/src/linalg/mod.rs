@@ -280,11 +280,43 @@ pub fn solve_sylvester(
     b: &DMatrix<f64>,
     c: &DMatrix<f64>,
 ) -> Result<DMatrix<f64>> {
-    let (n, m) = (a.nrows(), b.nrows());
-    let op = kron(&DMatrix::identity(m, m), a) + kron(&b.transpose(), &DMatrix::identity(n, n));
-    let rhs = DVector::from_column_slice(c.as_slice());
-    let x = solve_square(&op, &rhs, "Sylvester equation")?;
-    Ok(DMatrix::from_column_slice(n, m, x.as_slice()))
+    SylvesterOperator::new(a, b).solve(c)
+}
+
+/// X ↦ A X + X B in its Kronecker form, LU-factored once for many right-hand sides
+/// ([`solve_sylvester`] solves one).
+pub(crate) struct SylvesterOperator {
+    shape: (usize, usize),
+    lu: nalgebra::LU<f64, nalgebra::Dyn, nalgebra::Dyn>,
+}
+
+impl SylvesterOperator {
+    pub(crate) fn new(a: &DMatrix<f64>, b: &DMatrix<f64>) -> Self {
+        let (n, m) = (a.nrows(), b.nrows());
+        let op = kron(&DMatrix::identity(m, m), a) + kron(&b.transpose(), &DMatrix::identity(n, n));
+        Self {
+            shape: (n, m),
+            lu: op.lu(),
+        }
+    }
+
+    /// The X with A X + X B = C; an error when the operator is (numerically) singular or the
+    /// solution not finite.
+    pub(crate) fn solve(&self, c: &DMatrix<f64>) -> Result<DMatrix<f64>> {
+        let rhs = DVector::from_column_slice(c.as_slice());
+        let x = self
+            .lu
+            .solve(&rhs)
+            .ok_or_else(|| numerical("Sylvester equation: singular system"))?;
+        if !x.iter().all(|v| v.is_finite()) {
+            return Err(numerical("Sylvester equation: solution is not finite"));
+        }
+        Ok(DMatrix::from_column_slice(
+            self.shape.0,
+            self.shape.1,
+            x.as_slice(),
+        ))
+    }
 }
 
 /// Solves a square system by LU, refusing a (numerically) singular one.
